@@ -1,0 +1,8 @@
+add_executable(instamap_cli
+  instamap/main.cpp
+  instamap/args.cpp
+  instamap/cmd_synth.cpp
+  instamap/cmd_eval.cpp
+  instamap/cmd_demo.cpp)
+set_target_properties(instamap_cli PROPERTIES OUTPUT_NAME instamap)
+target_link_libraries(instamap_cli PRIVATE instamap::instamap OpenMP::OpenMP_CXX instamap_build_options)

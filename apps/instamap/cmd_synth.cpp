@@ -1,0 +1,38 @@
+#include <iostream>
+
+#include "args.hpp"
+#include "commands.hpp"
+#include "instamap/synth/sequence_writer.hpp"
+
+namespace instamap::cli {
+
+int cmdSynth(const ArgList& argv) {
+  std::string out, noise = "kinect";
+  int frames = 300, seed = 1, width = 640, height = 480;
+  Args a("synth", "Render the built-in furnished room along a hand-held camera path as a TUM RGB-D\n"
+                  "sequence with ground-truth poses, instance labels, object models and simulated\n"
+                  "Mask R-CNN predictions.");
+  a.positional("OUT", "output folder (created)", &out)
+      .option("--frames", "N", "number of frames at 30 Hz", &frames)
+      .option("--seed", "S", "seed of the sensor noise and the simulated detector", &seed)
+      .option("--noise", "kinect|none", "sensor noise model", &noise)
+      .option("--width", "W", "image width (intrinsics scale with it)", &width)
+      .option("--height", "H", "image height", &height);
+  if (!a.parse(argv)) return 0;
+  if (noise != "kinect" && noise != "none") throw UsageError("--noise: expected kinect or none, got '" + noise + "'");
+  if (frames < 1) throw UsageError("--frames: must be at least 1");
+  if (seed < 0) throw UsageError("--seed: must be non-negative");
+  synth::SynthConfig cfg;
+  cfg.frames = frames;
+  cfg.seed = static_cast<std::uint64_t>(seed);
+  cfg.noise = noise == "kinect";
+  cfg.width = width;
+  cfg.height = height;
+  const auto s = synth::writeSyntheticSequence(out, cfg);
+  std::cout << "synthetic sequence: " << s.dir.string() << "\n  frames " << s.frames << " (" << width << "x" << height
+            << ", noise " << noise << ", seed " << seed << ")\n  objects " << s.objects << ", simulated detections "
+            << s.detections << "\n  written in " << s.seconds << " s\n";
+  return 0;
+}
+
+}  // namespace instamap::cli

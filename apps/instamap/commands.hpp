@@ -1,0 +1,15 @@
+#pragma once
+// The subcommands of the instamap CLI. Each takes the arguments after its
+// name and returns the process exit status; errors are thrown.
+#include <string>
+#include <vector>
+
+namespace instamap::cli {
+
+using ArgList = std::vector<std::string>;
+
+int cmdSynth(const ArgList& args);
+int cmdEval(const ArgList& args);
+int cmdDemo(const ArgList& args);
+
+}  // namespace instamap::cli

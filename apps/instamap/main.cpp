@@ -1,0 +1,62 @@
+// instamap: command-line front end. Commands are listed in one table.
+#include <exception>
+#include <iostream>
+#include <string>
+
+#include "args.hpp"
+#include "commands.hpp"
+#include "instamap/core/error.hpp"
+
+namespace {
+
+struct Command {
+  const char* name;
+  const char* summary;
+  int (*run)(const instamap::cli::ArgList&);
+};
+
+const Command kCommands[] = {
+    {"demo", "synthesise the built-in scene and summarise it", instamap::cli::cmdDemo},
+    {"synth", "render a synthetic RGB-D sequence with ground truth and predictions", instamap::cli::cmdSynth},
+    {"eval", "evaluate results: 'eval ate', 'eval rpe'", instamap::cli::cmdEval},
+};
+
+void usage(std::ostream& os) {
+  os << "usage: instamap <command> [arguments] [--help]\n\ninstance-aware semantic 3D mapping from RGB-D video\n\ncommands:\n";
+  for (const auto& c : kCommands) {
+    const std::string n = c.name;
+    os << "  " << n << std::string(10 - n.size(), ' ') << c.summary << '\n';
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2) {
+    usage(std::cerr);
+    return 2;
+  }
+  const std::string name = argv[1];
+  if (name == "--help" || name == "-h" || name == "help") {
+    usage(std::cout);
+    return 0;
+  }
+  const instamap::cli::ArgList args(argv + 2, argv + argc);
+  for (const auto& c : kCommands) {
+    if (name != c.name) continue;
+    try {
+      return c.run(args);
+    } catch (const instamap::cli::UsageError& e) {
+      std::cerr << "instamap " << name << ": " << e.what() << '\n';
+      return 2;
+    } catch (const instamap::InputError& e) {
+      std::cerr << "instamap " << name << ": error: " << e.what() << '\n';
+      return 1;
+    } catch (const std::exception& e) {
+      std::cerr << "instamap " << name << ": error: " << e.what() << '\n';
+      return 1;
+    }
+  }
+  std::cerr << "instamap: unknown command '" << name << "' (see instamap --help)\n";
+  return 2;
+}

@@ -1,0 +1,23 @@
+# Compiler options for instamap's own targets: applied through the interface
+# target instamap_build_options, never leaked into the installed package.
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG" CACHE STRING "" FORCE)
+
+add_library(instamap_build_options INTERFACE)
+target_compile_options(instamap_build_options INTERFACE
+  -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Wold-style-cast
+  -Wcast-align -Woverloaded-virtual -Wnull-dereference -Wdouble-promotion)
+if(INSTAMAP_WERROR)
+  target_compile_options(instamap_build_options INTERFACE -Werror)
+endif()
+if(INSTAMAP_NATIVE)
+  target_compile_options(instamap_build_options INTERFACE -march=native)
+endif()
+if(INSTAMAP_SANITIZE)
+  set(_san -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  target_compile_options(instamap_build_options INTERFACE ${_san})
+  target_link_options(instamap_build_options INTERFACE ${_san})
+endif()

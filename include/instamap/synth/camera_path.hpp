@@ -1,0 +1,24 @@
+#pragma once
+/// Smooth hand-held camera paths.
+#include "instamap/core/pose.hpp"
+
+namespace instamap::synth {
+
+struct CameraPathConfig {
+  Eigen::Vector3d target{0.0, 0.0, 0.8};  ///< point the camera looks at
+  double radius = 1.45;          ///< mean horizontal distance to the target (m)
+  double height = 1.4;           ///< mean camera height (m)
+  double start_angle = -2.4;     ///< azimuth at t = 0 (rad)
+  double angular_speed = 0.16;   ///< azimuth rate (rad/s)
+  double jitter_position = 0.008;  ///< hand-held shake amplitude (m)
+  double jitter_rotation = 0.006;  ///< hand-held shake amplitude (rad)
+};
+
+/// Camera-to-world pose at time t (seconds), TUM camera axes (x right, y down,
+/// z forward). Smooth (C-infinity) in t.
+Pose cameraPose(const CameraPathConfig& config, double t);
+
+/// Rotation whose z axis is `forward` and whose x axis is horizontal.
+Eigen::Matrix3d lookRotation(const Eigen::Vector3d& forward);
+
+}  // namespace instamap::synth

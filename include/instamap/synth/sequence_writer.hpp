@@ -1,0 +1,47 @@
+#pragma once
+/// Writes a complete synthetic RGB-D sequence in the TUM layout, with ground
+/// truth poses, instance labels, object models and simulated predictions.
+#include <cstdint>
+#include <filesystem>
+#include <string>
+
+#include "instamap/synth/camera_path.hpp"
+#include "instamap/synth/detector_sim.hpp"
+#include "instamap/synth/renderer.hpp"
+
+namespace instamap::synth {
+
+struct SynthConfig {
+  int frames = 300;             ///< number of frames (30 Hz)
+  std::uint64_t seed = 1;       ///< noise and detector randomness
+  bool noise = true;            ///< kinect noise model; false = exact depth and colour
+  int width = 640;
+  int height = 480;
+  double fps = 30.0;
+  double start_time = 1000000000.0;  ///< timestamp of frame 0 (s)
+  bool write_predictions = true;
+  CameraPathConfig path;
+  DetectorSimConfig detector;
+  KinectNoiseConfig kinect;
+};
+
+struct SynthSummary {
+  int frames = 0;
+  int objects = 0;
+  int detections = 0;
+  double seconds = 0.0;
+  std::filesystem::path dir;
+};
+
+/// Renders and writes the sequence into `out` (created if needed). Lists
+/// (rgb.txt, depth.txt, associations.txt, groundtruth.txt) are written last,
+/// so an interrupted run never looks complete. Throws InputError.
+SynthSummary writeSyntheticSequence(const std::filesystem::path& out, const SynthConfig& config);
+
+/// Intrinsics used for a width x height synthetic camera (525 at 640x480, scaled).
+Intrinsics syntheticIntrinsics(int width, int height);
+
+/// Timestamp text of frame i ("%.6f").
+std::string frameStamp(const SynthConfig& config, int i);
+
+}  // namespace instamap::synth

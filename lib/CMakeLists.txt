@@ -1,0 +1,26 @@
+add_library(instamap
+  core/camera.cpp
+  util/json.cpp
+  io/tum_list.cpp
+  io/camera_config.cpp
+  io/sequence.cpp
+  io/trajectory_io.cpp
+  io/predictions.cpp
+  io/ply.cpp
+  eval/trajectory_metrics.cpp
+  eval/trajectory_plot.cpp
+  synth/scene.cpp
+  synth/camera_path.cpp
+  synth/sensor_noise.cpp
+  synth/renderer.cpp
+  synth/detector_sim.cpp
+  synth/sequence_writer.cpp
+)
+add_library(instamap::instamap ALIAS instamap)
+target_include_directories(instamap PUBLIC
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(instamap
+  PUBLIC Eigen3::Eigen opencv_core opencv_imgproc opencv_imgcodecs
+  PRIVATE OpenMP::OpenMP_CXX Threads::Threads $<BUILD_INTERFACE:instamap_build_options>)
+set_target_properties(instamap PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})

@@ -1,0 +1,142 @@
+#include "instamap/synth/sequence_writer.hpp"
+
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <vector>
+
+#include <opencv2/imgcodecs.hpp>
+
+#include "instamap/core/error.hpp"
+#include "instamap/io/ply.hpp"
+#include "instamap/io/trajectory_io.hpp"
+#include "instamap/util/json.hpp"
+
+namespace fs = std::filesystem;
+
+namespace instamap::synth {
+namespace {
+
+void makeDir(const fs::path& d) {
+  std::error_code ec;
+  fs::create_directories(d, ec);
+  if (ec) throw InputError(d, "cannot create folder: " + ec.message());
+}
+
+void writePng(const fs::path& file, const cv::Mat& img) {
+  bool ok = false;
+  try {
+    ok = cv::imwrite(file.string(), img, {cv::IMWRITE_PNG_COMPRESSION, 1});
+  } catch (const cv::Exception&) {
+    ok = false;
+  }
+  if (!ok) throw InputError(file, "cannot write image");
+}
+
+std::ofstream openText(const fs::path& file) {
+  std::ofstream out(file, std::ios::trunc);
+  if (!out) throw InputError(file, "cannot open for writing");
+  return out;
+}
+
+}  // namespace
+
+Intrinsics syntheticIntrinsics(int width, int height) {
+  const double s = width / 640.0;
+  return {525.0 * s, 525.0 * s, (width - 1) / 2.0, (height - 1) / 2.0};
+}
+
+std::string frameStamp(const SynthConfig& c, int i) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.6f", c.start_time + i / c.fps);
+  return buf;
+}
+
+SynthSummary writeSyntheticSequence(const fs::path& out, const SynthConfig& cfg) {
+  if (cfg.frames < 1) throw InputError("--frames: must be at least 1");
+  if (cfg.width < 16 || cfg.height < 16) throw InputError("synthetic image size must be at least 16x16");
+  const auto t0 = std::chrono::steady_clock::now();
+  for (const char* sub : {"rgb", "depth", "labels", "models", "predictions"}) makeDir(out / sub);
+  const Scene scene = makeDefaultScene();
+  RenderConfig rc;
+  rc.width = cfg.width;
+  rc.height = cfg.height;
+  rc.K = syntheticIntrinsics(cfg.width, cfg.height);
+  rc.noise = cfg.noise;
+  rc.kinect = cfg.kinect;
+
+  std::vector<Pose> poses(static_cast<std::size_t>(cfg.frames));
+  std::vector<int> detections(static_cast<std::size_t>(cfg.frames), 0);
+  std::vector<std::string> stamps(static_cast<std::size_t>(cfg.frames));
+  for (int i = 0; i < cfg.frames; ++i) {
+    poses[static_cast<std::size_t>(i)] = cameraPose(cfg.path, i / cfg.fps);
+    stamps[static_cast<std::size_t>(i)] = frameStamp(cfg, i);
+  }
+  // Frames in parallel (rendering and PNG encoding); within a frame the
+  // renderer's own loop then runs on the calling thread.
+  std::string error;
+#pragma omp parallel for schedule(dynamic, 1)
+  for (int i = 0; i < cfg.frames; ++i) {
+    try {
+      const auto idx = static_cast<std::size_t>(i);
+      const RenderedFrame f = render(scene, poses[idx], rc, mixSeed(cfg.seed, static_cast<std::uint64_t>(i), 1));
+      const std::string& stem = stamps[idx];
+      writePng(out / "rgb" / (stem + ".png"), f.rgb);
+      writePng(out / "depth" / (stem + ".png"), f.depth);
+      writePng(out / "labels" / (stem + ".png"), f.labels);
+      if (cfg.write_predictions) {
+        const io::FramePredictions fp = simulateDetections(
+            f.labels, scene.instance_class, scene.classes, cfg.detector, mixSeed(cfg.seed, static_cast<std::uint64_t>(i), 2));
+        io::writePredictions(out / "predictions", stem, fp);
+        detections[idx] = static_cast<int>(fp.instances.size());
+      }
+    } catch (const std::exception& e) {
+#pragma omp critical(instamap_synth_error)
+      if (error.empty()) error = e.what();
+    }
+  }
+  if (!error.empty()) throw InputError(error);
+
+  // Ground-truth models, instance table, camera, then the lists.
+  json::Value instances;
+  instances = json::Value(json::Object{});
+  for (const Primitive& p : scene.primitives) {
+    if (p.instance == 0) continue;
+    io::writeMeshPly(out / "models" / (std::to_string(p.instance) + ".ply"), meshOf(p));
+    instances.set(std::to_string(p.instance), scene.classes[static_cast<std::size_t>(scene.instance_class[static_cast<std::size_t>(p.instance)])]);
+  }
+  json::Array classes;
+  for (const auto& c : scene.classes) classes.emplace_back(c);
+  json::Value table;
+  table.set("classes", classes);
+  table.set("instances", instances);
+  json::writeFile(out / "instances.json", table);
+  {
+    auto cam = openText(out / "camera.txt");
+    cam.precision(10);
+    cam << rc.K.fx << ' ' << rc.K.fy << ' ' << rc.K.cx << ' ' << rc.K.cy << ' ' << rc.depth_units_per_metre << '\n';
+  }
+  {
+    auto rgb = openText(out / "rgb.txt"), depth = openText(out / "depth.txt"), assoc = openText(out / "associations.txt");
+    rgb << "# color images\n# synthetic sequence written by instamap synth (seed " << cfg.seed << ")\n# timestamp filename\n";
+    depth << "# depth maps\n# synthetic sequence written by instamap synth (seed " << cfg.seed << ")\n# timestamp filename\n";
+    for (const auto& s : stamps) {
+      rgb << s << " rgb/" << s << ".png\n";
+      depth << s << " depth/" << s << ".png\n";
+      assoc << s << " rgb/" << s << ".png " << s << " depth/" << s << ".png\n";
+    }
+  }
+  {
+    io::TrajectoryWriter gt(out / "groundtruth.txt");
+    for (std::size_t i = 0; i < poses.size(); ++i) gt.write(0.0, poses[i], stamps[i]);
+  }
+  SynthSummary s;
+  s.frames = cfg.frames;
+  s.objects = scene.instanceCount();
+  for (int d : detections) s.detections += d;
+  s.dir = out;
+  s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return s;
+}
+
+}  // namespace instamap::synth

@@ -1,0 +1,17 @@
+#!/usr/bin/env bash
+# Configures and builds one configuration into build/<name>.
+#   scripts/build.sh [release|asan] [extra cmake args...]
+#   release: -O3, warnings as errors.  asan: -O1 -g with ASan + UBSan.
+set -euo pipefail
+root="$(cd "$(dirname "$0")/.." && pwd)"
+kind="${1:-release}"
+shift || true
+case "$kind" in
+  release) args=(-DCMAKE_BUILD_TYPE=Release -DINSTAMAP_WERROR=ON) ;;
+  asan) args=(-DCMAKE_BUILD_TYPE=Debug "-DCMAKE_CXX_FLAGS_DEBUG=-O1 -g" -DINSTAMAP_WERROR=ON -DINSTAMAP_SANITIZE=ON) ;;
+  *) echo "build.sh: unknown configuration '$kind' (release|asan)" >&2; exit 2 ;;
+esac
+gen=()
+command -v ninja >/dev/null 2>&1 && gen=(-G Ninja)
+cmake -S "$root" -B "$root/build/$kind" "${gen[@]}" "${args[@]}" "$@" >/dev/null
+cmake --build "$root/build/$kind" --parallel "$(nproc)"

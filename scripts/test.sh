@@ -1,0 +1,19 @@
+#!/usr/bin/env bash
+# The whole test suite: installs missing packages, then builds and runs
+# ctest in two configurations: Release with warnings as errors (all tests,
+# including the installed-package consumer and the `realdata` tests on
+# ../shared/data), and ASan+UBSan (all but the package tests).
+set -euo pipefail
+root="$(cd "$(dirname "$0")/.." && pwd)"
+jobs="$(nproc)"
+"$root/scripts/install-deps.sh"
+
+echo "== Release (-O3, -Werror)"
+"$root/scripts/build.sh" release
+(cd "$root/build/release" && ctest --output-on-failure -j "$jobs")
+
+echo "== ASan + UBSan"
+"$root/scripts/build.sh" asan
+export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:strict_string_checks=1"
+export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
+(cd "$root/build/asan" && ctest --output-on-failure -j "$jobs" -LE package)

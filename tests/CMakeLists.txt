@@ -1,0 +1,28 @@
+include(GoogleTest)
+
+add_library(instamap_test_support STATIC support/test_support.cpp)
+target_include_directories(instamap_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(instamap_test_support PUBLIC instamap::instamap GTest::gtest instamap_build_options)
+target_compile_definitions(instamap_test_support PUBLIC INSTAMAP_DATA_DIR="${INSTAMAP_DATA_DIR}")
+
+# instamap_test(<name> LABELS <labels...> SOURCES <files...>)
+function(instamap_test name)
+  cmake_parse_arguments(T "" "" "SOURCES;LABELS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE instamap_test_support GTest::gtest_main OpenMP::OpenMP_CXX)
+  gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
+                       PROPERTIES LABELS "${T_LABELS}")
+endfunction()
+
+instamap_test(test_util LABELS unit SOURCES util/json_test.cpp)
+instamap_test(test_io LABELS unit SOURCES
+  io/tum_list_test.cpp io/camera_config_test.cpp io/sequence_test.cpp
+  io/trajectory_io_test.cpp io/predictions_test.cpp io/ply_test.cpp)
+instamap_test(test_eval LABELS unit SOURCES eval/trajectory_metrics_test.cpp)
+instamap_test(test_synth LABELS unit SOURCES
+  synth/scene_test.cpp synth/renderer_test.cpp synth/detector_sim_test.cpp synth/sequence_writer_test.cpp)
+# Tests on ../shared/data: they fail (not skip) when the folder is missing.
+instamap_test(test_realdata LABELS realdata SOURCES eval/realdata_test.cpp)
+
+add_subdirectory(cli)
+add_subdirectory(consumer)

@@ -1,0 +1,57 @@
+# End-to-end tests of the instamap executable: exit codes and messages.
+set(CLI $<TARGET_FILE:instamap_cli>)
+set(W ${CMAKE_CURRENT_BINARY_DIR}/work)
+
+# cli_test(<name> EXIT <code|nonzero> [STDOUT re] [STDERR re] [LABELS l] [FIXTURES f] CMD args...)
+function(cli_test name)
+  cmake_parse_arguments(T "" "EXIT;STDOUT;STDERR;LABELS;FIXTURES;SETUP" "CMD" ${ARGN})
+  set(defs -DEXPECT_EXIT=${T_EXIT})
+  if(DEFINED T_STDOUT)
+    list(APPEND defs "-DEXPECT_STDOUT=${T_STDOUT}")
+  endif()
+  if(DEFINED T_STDERR)
+    list(APPEND defs "-DEXPECT_STDERR=${T_STDERR}" -DONE_LINE_STDERR=ON)
+  endif()
+  string(REPLACE ";" "|" cmd "${CLI};${T_CMD}")
+  add_test(NAME cli.${name} COMMAND ${CMAKE_COMMAND} "-DCMD=${cmd}" ${defs} -P ${CMAKE_CURRENT_SOURCE_DIR}/run_cli.cmake)
+  if(NOT T_LABELS)
+    set(T_LABELS unit)
+  endif()
+  set_tests_properties(cli.${name} PROPERTIES LABELS "${T_LABELS}")
+  if(T_FIXTURES)
+    set_tests_properties(cli.${name} PROPERTIES FIXTURES_REQUIRED ${T_FIXTURES})
+  endif()
+  if(T_SETUP)
+    set_tests_properties(cli.${name} PROPERTIES FIXTURES_SETUP ${T_SETUP})
+  endif()
+endfunction()
+
+cli_test(no_command EXIT 2 STDOUT "" CMD)
+cli_test(help EXIT 0 STDOUT "commands:.*synth.*eval" CMD --help)
+cli_test(unknown_command EXIT 2 STDERR "unknown command 'frobnicate'" CMD frobnicate)
+foreach(c synth demo "eval;ate" "eval;rpe")
+  string(REPLACE ";" "_" n "${c}")
+  cli_test(help_${n} EXIT 0 STDOUT "usage: instamap" CMD ${c} --help)
+endforeach()
+cli_test(unknown_option EXIT 2 STDERR "unknown option --bogus" CMD synth ${W}/x --bogus)
+cli_test(bad_number EXIT 2 STDERR "--frames: 'ten' is not a finite number" CMD synth ${W}/x --frames ten)
+cli_test(bad_noise EXIT 2 STDERR "--noise: expected kinect or none" CMD synth ${W}/x --noise loud)
+
+cli_test(synth_small EXIT 0 STDOUT "frames 5" SETUP synth CMD synth ${W}/seq --frames 5 --width 96 --height 72)
+cli_test(ate_self EXIT 0 STDOUT "ATE RMSE: 0.000000 m \\(5 pairs\\)" FIXTURES synth
+         CMD eval ate ${W}/seq/groundtruth.txt ${W}/seq/groundtruth.txt --json ${W}/ate.json --plot ${W}/ate.png)
+cli_test(rpe_self EXIT 0 STDOUT "RPE translation RMSE: 0.000000 m" FIXTURES synth
+         CMD eval rpe ${W}/seq/groundtruth.txt ${W}/seq/groundtruth.txt --delta 1 --delta-unit frames)
+cli_test(ate_missing_file EXIT 1 STDERR "nothere.txt: file not found" FIXTURES synth
+         CMD eval ate ${W}/seq/groundtruth.txt ${W}/nothere.txt)
+cli_test(ate_bad_line EXIT 1 STDERR "rgb.txt:4: expected 8 columns" FIXTURES synth
+         CMD eval ate ${W}/seq/groundtruth.txt ${W}/seq/rgb.txt)
+cli_test(ate_time_mismatch EXIT 1 STDERR "at least 3 are needed" FIXTURES synth
+         CMD eval ate ${W}/seq/groundtruth.txt ${W}/seq/groundtruth.txt --offset 100)
+cli_test(demo_small EXIT 0 STDOUT "instamap demo.*5 frames" CMD demo --work ${W}/demo --frames 5)
+
+set(D ${INSTAMAP_DATA_DIR}/tum_groundtruth_only)
+cli_test(ate_tum_reference EXIT 0 LABELS realdata STDOUT "ATE RMSE: 0.013473 m \\(786 pairs\\)"
+         CMD eval ate ${D}/rgbd_dataset_freiburg1_xyz/groundtruth.txt ${D}/rgbd_dataset_freiburg1_xyz/evo_example_rgbdslam_drift_estimate.txt)
+cli_test(rpe_tum EXIT 0 LABELS realdata STDOUT "RPE translation RMSE: [0-9.]+ m, rotation RMSE: [0-9.]+ deg"
+         CMD eval rpe ${D}/rgbd_dataset_freiburg2_desk/groundtruth.txt ${D}/rgbd_dataset_freiburg2_desk/evo_example_ORB_estimate.txt)

@@ -1,0 +1,32 @@
+#include <gtest/gtest.h>
+
+#include "instamap/core/error.hpp"
+#include "instamap/io/ply.hpp"
+#include "support/test_support.hpp"
+
+using instamap::InputError;
+using instamap::test::TempDir;
+
+TEST(Ply, MeshRoundTrip) {
+  TempDir tmp;
+  instamap::TriangleMesh m;
+  m.vertices = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0.5f}};
+  m.faces = {{0, 1, 2}};
+  instamap::io::writeMeshPly(tmp / "m.ply", m);
+  const auto back = instamap::io::readMeshPly(tmp / "m.ply");
+  ASSERT_EQ(back.vertices.size(), 3u);
+  ASSERT_EQ(back.faces.size(), 1u);
+  EXPECT_FLOAT_EQ(back.vertices[2].z(), 0.5f);
+  EXPECT_EQ(back.faces[0], Eigen::Vector3i(0, 1, 2));
+}
+
+TEST(Ply, RejectsBrokenFiles) {
+  TempDir tmp;
+  instamap::test::writeText(tmp / "a.ply", "not a ply\n");
+  EXPECT_THROW(instamap::io::readMeshPly(tmp / "a.ply"), InputError);
+  instamap::test::writeText(tmp / "b.ply", "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\n"
+                                           "property float z\nelement face 1\nproperty list uchar int vertex_indices\n"
+                                           "end_header\n0 0 0\n1 1 1\n3 0 1 5\n");
+  EXPECT_THROW(instamap::io::readMeshPly(tmp / "b.ply"), InputError);
+  EXPECT_THROW(instamap::io::readMeshPly(tmp / "missing.ply"), InputError);
+}

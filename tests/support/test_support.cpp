@@ -1,0 +1,57 @@
+#include "support/test_support.hpp"
+
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+#include <vector>
+
+#include <unistd.h>
+
+namespace instamap::test {
+
+TempDir::TempDir() {
+  std::string tmpl = (std::filesystem::temp_directory_path() / "instamap-test-XXXXXX").string();
+  std::vector<char> buf(tmpl.begin(), tmpl.end());
+  buf.push_back('\0');
+  if (!mkdtemp(buf.data())) throw std::runtime_error("mkdtemp failed");
+  path_ = buf.data();
+}
+
+TempDir::~TempDir() {
+  std::error_code ec;
+  std::filesystem::remove_all(path_, ec);
+}
+
+void writeText(const std::filesystem::path& file, const std::string& text) {
+  std::filesystem::create_directories(file.parent_path());
+  std::ofstream out(file, std::ios::binary | std::ios::trunc);
+  out << text;
+}
+
+std::string readText(const std::filesystem::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+synth::SynthConfig smallSynthConfig(int frames, int width, int height) {
+  synth::SynthConfig c;
+  c.frames = frames;
+  c.width = width;
+  c.height = height;
+  return c;
+}
+
+synth::SynthSummary makeSmallSequence(const std::filesystem::path& dir, int frames, int width, int height) {
+  return synth::writeSyntheticSequence(dir, smallSynthConfig(frames, width, height));
+}
+
+std::filesystem::path dataDir() {
+  const char* env = std::getenv("INSTAMAP_DATA_DIR");
+  const std::filesystem::path p = env && *env ? env : INSTAMAP_DATA_DIR;
+  return std::filesystem::is_directory(p) ? std::filesystem::canonical(p) : std::filesystem::path();
+}
+
+}  // namespace instamap::test

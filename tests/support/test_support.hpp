@@ -1,0 +1,36 @@
+#pragma once
+// Helpers shared by the unit tests: temporary folders, small files, small
+// synthetic sequences.
+#include <filesystem>
+#include <string>
+
+#include "instamap/synth/sequence_writer.hpp"
+
+namespace instamap::test {
+
+/// A fresh folder under the system temp dir, removed on destruction.
+class TempDir {
+public:
+  TempDir();
+  ~TempDir();
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+  const std::filesystem::path& path() const { return path_; }
+  std::filesystem::path operator/(const std::string& name) const { return path_ / name; }
+
+private:
+  std::filesystem::path path_;
+};
+
+void writeText(const std::filesystem::path& file, const std::string& text);
+std::string readText(const std::filesystem::path& file);
+
+/// A small synthetic sequence (default 80x60, 4 frames, kinect noise).
+synth::SynthConfig smallSynthConfig(int frames = 4, int width = 80, int height = 60);
+synth::SynthSummary makeSmallSequence(const std::filesystem::path& dir, int frames = 4, int width = 80,
+                                      int height = 60);
+
+/// ../shared/data (or $INSTAMAP_DATA_DIR); empty when it does not exist.
+std::filesystem::path dataDir();
+
+}  // namespace instamap::test
