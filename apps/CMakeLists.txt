@@ -3,6 +3,8 @@ add_executable(instamap_cli
   instamap/args.cpp
   instamap/cmd_synth.cpp
   instamap/cmd_eval.cpp
-  instamap/cmd_demo.cpp)
+  instamap/cmd_demo.cpp
+  instamap/cmd_run.cpp
+  instamap/run_report.cpp)
 set_target_properties(instamap_cli PROPERTIES OUTPUT_NAME instamap)
-target_link_libraries(instamap_cli PRIVATE instamap::instamap OpenMP::OpenMP_CXX instamap_build_options)
+target_link_libraries(instamap_cli PRIVATE instamap::instamap OpenMP::OpenMP_CXX instamap_strict_options)

@@ -9,7 +9,12 @@ set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG" CACHE STRING "" FORCE)
 add_library(instamap_build_options INTERFACE)
 target_compile_options(instamap_build_options INTERFACE
   -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Wold-style-cast
-  -Wcast-align -Woverloaded-virtual -Wnull-dereference -Wdouble-promotion)
+  -Wcast-align -Woverloaded-virtual -Wnull-dereference)
+# Library and apps only: accidental float->double promotion costs speed in
+# per-pixel code; tests mix the two freely.
+add_library(instamap_strict_options INTERFACE)
+target_compile_options(instamap_strict_options INTERFACE -Wdouble-promotion)
+target_link_libraries(instamap_strict_options INTERFACE instamap_build_options)
 if(INSTAMAP_WERROR)
   target_compile_options(instamap_build_options INTERFACE -Werror)
 endif()

@@ -15,6 +15,15 @@ add_library(instamap
   synth/renderer.cpp
   synth/detector_sim.cpp
   synth/sequence_writer.cpp
+  preprocess/frame_preprocessor.cpp
+  map/surfel_map.cpp
+  map/splat_renderer.cpp
+  map/surfel_fusion.cpp
+  tracking/joint_tracker.cpp
+  tracking/rgb_weight.cpp
+  pipeline/config.cpp
+  pipeline/mapper.cpp
+  io/surfel_ply.cpp
 )
 add_library(instamap::instamap ALIAS instamap)
 target_include_directories(instamap PUBLIC
@@ -22,5 +31,5 @@ target_include_directories(instamap PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(instamap
   PUBLIC Eigen3::Eigen opencv_core opencv_imgproc opencv_imgcodecs
-  PRIVATE OpenMP::OpenMP_CXX Threads::Threads $<BUILD_INTERFACE:instamap_build_options>)
+  PRIVATE OpenMP::OpenMP_CXX Threads::Threads $<BUILD_INTERFACE:instamap_strict_options>)
 set_target_properties(instamap PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})

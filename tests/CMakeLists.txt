@@ -21,6 +21,10 @@ instamap_test(test_io LABELS unit SOURCES
 instamap_test(test_eval LABELS unit SOURCES eval/trajectory_metrics_test.cpp)
 instamap_test(test_synth LABELS unit SOURCES
   synth/scene_test.cpp synth/renderer_test.cpp synth/detector_sim_test.cpp synth/sequence_writer_test.cpp)
+instamap_test(test_preprocess LABELS unit SOURCES preprocess/preprocess_test.cpp)
+instamap_test(test_map LABELS unit SOURCES map/surfel_map_test.cpp map/splat_renderer_test.cpp map/surfel_fusion_test.cpp)
+instamap_test(test_tracking LABELS unit SOURCES tracking/residuals_test.cpp tracking/joint_tracker_test.cpp)
+instamap_test(test_pipeline LABELS unit SOURCES pipeline/mapper_test.cpp)
 # Tests on ../shared/data: they fail (not skip) when the folder is missing.
 instamap_test(test_realdata LABELS realdata SOURCES eval/realdata_test.cpp)
 

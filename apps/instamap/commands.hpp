@@ -11,5 +11,6 @@ using ArgList = std::vector<std::string>;
 int cmdSynth(const ArgList& args);
 int cmdEval(const ArgList& args);
 int cmdDemo(const ArgList& args);
+int cmdRun(const ArgList& args);
 
 }  // namespace instamap::cli

@@ -90,4 +90,14 @@ std::optional<FramePredictions> readPredictions(const fs::path& dir, const std::
   return fp;
 }
 
+std::optional<double> readPredictedWeight(const fs::path& dir, const std::string& stem) {
+  const fs::path file = dir / (stem + ".json");
+  if (!fs::exists(file)) return std::nullopt;
+  const json::Value doc = json::parseFile(file);
+  const json::Value* w = doc.find("weight");
+  if (!w || w->isNull()) return std::nullopt;
+  if (!w->isNumber() || !(w->asNumber() >= 0.0)) throw InputError(file, "'weight' must be a non-negative number");
+  return w->asNumber();
+}
+
 }  // namespace instamap::io

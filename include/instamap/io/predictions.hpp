@@ -38,4 +38,8 @@ void writePredictions(const std::filesystem::path& dir, const std::string& stem,
 std::optional<FramePredictions> readPredictions(const std::filesystem::path& dir,
                                                 const std::string& stem, cv::Size image_size);
 
+/// Only the frame's "weight" (no masks read); nullopt without a JSON file or
+/// without the field. Throws InputError for broken JSON or a bad weight.
+std::optional<double> readPredictedWeight(const std::filesystem::path& dir, const std::string& stem);
+
 }  // namespace instamap::io

@@ -1,0 +1,141 @@
+#include <atomic>
+#include <csignal>
+#include <cstdio>
+#include <iostream>
+
+#include <omp.h>
+#include <unistd.h>
+
+#include "args.hpp"
+#include "commands.hpp"
+#include "instamap/core/error.hpp"
+#include "instamap/io/camera_config.hpp"
+#include "instamap/io/predictions.hpp"
+#include "instamap/io/sequence.hpp"
+#include "instamap/io/surfel_ply.hpp"
+#include "instamap/io/trajectory_io.hpp"
+#include "instamap/pipeline/mapper.hpp"
+#include "run_report.hpp"
+
+namespace instamap::cli {
+namespace {
+
+// Set by SIGINT/SIGTERM: the loop stops after the current frame and the run
+// is reported as interrupted (the trajectory is flushed line by line anyway).
+volatile std::sig_atomic_t g_stop = 0;
+void onSignal(int) { g_stop = 1; }
+
+std::unique_ptr<tracking::RgbWeightProvider> makeWeightProvider(const std::string& spec, double default_w) {
+  if (spec.empty()) return std::make_unique<tracking::ConstantRgbWeight>(default_w);
+  if (spec == "predictions") return std::make_unique<tracking::PredictedRgbWeight>(default_w, default_w);
+  if (spec.rfind("const:", 0) == 0) {
+    const double w = parseNumber("--rgb-weight", spec.substr(6));
+    if (w < 0) throw UsageError("--rgb-weight: the weight must be non-negative");
+    return std::make_unique<tracking::ConstantRgbWeight>(w);
+  }
+  throw UsageError("--rgb-weight: expected const:VALUE or predictions, got '" + spec + "'");
+}
+
+}  // namespace
+
+int cmdRun(const ArgList& argv) {
+  std::string seq_dir, out, intrinsics, config_file, predictions, rgb_weight;
+  double depth_scale = 0.0;
+  int frames = 0, threads = 0;
+  bool quiet = false, print_config = false, describe = false;
+  Args a("run", "Track and map an RGB-D sequence (TUM layout): writes trajectory.txt (flushed per frame),\n"
+                "map.ply and report.json into --out.");
+  a.positional("SEQUENCE", "sequence folder", &seq_dir, false)
+      .option("--out", "DIR", "output folder (created)", &out)
+      .option("--intrinsics", "fx,fy,cx,cy", "camera intrinsics (overrides camera.txt)", &intrinsics)
+      .option("--depth-scale", "UNITS", "depth units per metre (overrides camera.txt)", &depth_scale)
+      .option("--frames", "N", "process only the first N frames (0 = all)", &frames)
+      .option("--config", "FILE", "JSON file with parameters (see --print-config)", &config_file)
+      .option("--print-config", "print every parameter with its value as JSON and exit", &print_config)
+      .option("--describe-config", "print every parameter with its default and meaning, and exit", &describe)
+      .option("--threads", "N", "OpenMP threads (0 = all cores)", &threads)
+      .option("--rgb-weight", "const:W|predictions", "photometric weight source (default: const, pipeline.rgb_weight)", &rgb_weight)
+      .option("--predictions", "DIR", "predictions folder (default SEQUENCE/predictions)", &predictions)
+      .option("--quiet", "no progress or summary output", &quiet);
+  if (!a.parse(argv)) return 0;
+  pipeline::MapperConfig cfg;
+  if (!config_file.empty()) pipeline::loadConfigFile(cfg, config_file);
+  if (print_config) {
+    std::cout << pipeline::configToJson(cfg).dump(2) << '\n';
+    return 0;
+  }
+  if (describe) {
+    std::cout << pipeline::describeConfig(cfg);
+    return 0;
+  }
+  if (seq_dir.empty()) throw UsageError("missing argument SEQUENCE (see --help)");
+  if (out.empty()) throw UsageError("missing --out DIR");
+  if (frames < 0) throw UsageError("--frames must be non-negative");
+  if (threads < 0) throw UsageError("--threads must be non-negative");
+  if (threads > 0) omp_set_num_threads(threads);
+
+  io::SequenceOptions so;
+  if (!intrinsics.empty()) so.camera.intrinsics = io::parseIntrinsicsFlag(intrinsics);
+  if (a.given("--depth-scale")) so.camera.depth_units_per_metre = depth_scale;
+  const io::Sequence seq = io::Sequence::open(seq_dir, so);
+  const std::filesystem::path pred_dir = predictions.empty() ? seq.dir() / "predictions" : std::filesystem::path(predictions);
+  if (!predictions.empty() && !std::filesystem::is_directory(pred_dir)) throw InputError(pred_dir, "predictions folder not found");
+  auto weight = makeWeightProvider(rgb_weight, cfg.pipeline.rgb_weight);
+  const bool want_predicted_weight = rgb_weight == "predictions";
+  const std::size_t n = frames > 0 ? std::min<std::size_t>(static_cast<std::size_t>(frames), seq.size()) : seq.size();
+  const auto first = seq.load(0);  // fixes and checks the image size and intrinsics
+  const auto& K = seq.camera().K;
+  if (!quiet) {
+    std::cerr << "instamap run: " << seq.dir().string() << ", " << n << " of " << seq.size() << " frames, "
+              << first.rgb.cols << "x" << first.rgb.rows << "\n  camera fx " << K.fx << " fy " << K.fy << " cx " << K.cx
+              << " cy " << K.cy << ", " << seq.camera().depth_units_per_metre << " units/m (" << seq.camera().source
+              << ")\n  photometric weight " << weight->describe() << ", " << omp_get_max_threads() << " threads\n";
+  }
+  std::error_code ec;
+  std::filesystem::create_directories(out, ec);
+  if (ec) throw InputError(std::filesystem::path(out), "cannot create output folder: " + ec.message());
+  const std::filesystem::path out_dir(out);
+  io::TrajectoryWriter traj(out_dir / "trajectory.txt");
+  pipeline::Mapper mapper(cfg, seq.camera(), first.rgb.cols, first.rgb.rows, std::move(weight));
+  RunReport report;
+  std::signal(SIGINT, onSignal);
+  std::signal(SIGTERM, onSignal);
+  const bool progress = !quiet && isatty(STDERR_FILENO);
+  io::FrameStream stream(seq, 0, n);
+  while (!g_stop) {
+    std::optional<io::Frame> f = stream.next();
+    if (!f) break;
+    std::optional<double> pw;
+    if (want_predicted_weight) pw = io::readPredictedWeight(pred_dir, f->info.stem);
+    const pipeline::FrameResult r = mapper.process(f->rgb, f->depth, pw);
+    if (!isValidPose(r.pose, 1e-6)) throw InputError(f->info.rgb, "tracking produced an invalid pose");
+    traj.write(f->info.timestamp, r.pose, f->info.stamp_text);
+    report.add(r);
+    if (progress) {
+      const double secs = report.totalSeconds(), fps = static_cast<double>(report.frames()) / std::max(secs, 1e-9);
+      std::fprintf(stderr, "\r  frame %zu/%zu  %.1f fps  ETA %.0f s  surfels %zu%s   ", report.frames(), n, fps,
+                   static_cast<double>(n - report.frames()) / std::max(fps, 1e-9), mapper.map().size(),
+                   r.lost ? "  LOST" : "");
+    }
+  }
+  if (progress) std::fprintf(stderr, "\n");
+  const bool interrupted = g_stop != 0;
+  std::signal(SIGINT, SIG_DFL);
+  std::signal(SIGTERM, SIG_DFL);
+  const std::size_t written = io::writeSurfelPly(out_dir / "map.ply", mapper.map());
+  json::Value rep = report.toJson(mapper, interrupted);
+  rep.set("sequence", seq.dir().string());
+  json::writeFile(out_dir / "report.json", rep);
+  if (!quiet) {
+    std::printf("frames %zu (lost %zu), surfels %zu, median track+fuse %.1f ms, %.1f fps overall\n", report.frames(),
+                report.lost(), written, report.medianTrackFuseMs(),
+                static_cast<double>(report.frames()) / std::max(report.totalSeconds(), 1e-9));
+  }
+  if (interrupted) {
+    std::cerr << "instamap run: interrupted after " << report.frames() << " frames; results so far are in " << out << '\n';
+    return 130;
+  }
+  return 0;
+}
+
+}  // namespace instamap::cli

@@ -1,0 +1,32 @@
+#pragma once
+// Collects per-frame results of a run and writes report.json.
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "instamap/pipeline/mapper.hpp"
+#include "instamap/util/json.hpp"
+
+namespace instamap::cli {
+
+class RunReport {
+public:
+  void add(const pipeline::FrameResult& r);
+  /// Median and 95th percentile of a stage (ms) over frames [first, last).
+  static json::Value stats(std::vector<double> v);
+  json::Value toJson(const pipeline::Mapper& mapper, bool interrupted) const;
+  std::size_t frames() const { return times_.size(); }
+  std::size_t lost() const { return lost_.size(); }
+  double medianTrackFuseMs() const;
+  double totalSeconds() const;
+
+private:
+  std::vector<pipeline::StageTimes> times_;
+  std::vector<std::pair<int, std::string>> lost_;
+  std::size_t fallback_predictions_ = 0;
+};
+
+/// Peak resident set size of this process in bytes.
+long peakRssBytes();
+
+}  // namespace instamap::cli

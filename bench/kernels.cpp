@@ -1,0 +1,109 @@
+// Kernel timings on a 640x480 frame of the built-in synthetic scene:
+// bilateral filter, pyramid, splatting, one Gauss-Newton iteration, fusion.
+// Run: build/release/bench/instamap_bench_kernels [--benchmark_filter=...]
+#include <benchmark/benchmark.h>
+
+#include "instamap/map/splat_renderer.hpp"
+#include "instamap/map/surfel_fusion.hpp"
+#include "instamap/pipeline/config.hpp"
+#include "instamap/preprocess/frame_preprocessor.hpp"
+#include "instamap/synth/camera_path.hpp"
+#include "instamap/synth/renderer.hpp"
+#include "instamap/synth/sequence_writer.hpp"
+#include "instamap/tracking/joint_tracker.hpp"
+
+using namespace instamap;
+
+namespace {
+
+/// Two consecutive frames and a map built from the first ten.
+struct Fixture {
+  pipeline::MapperConfig cfg;
+  Intrinsics K = synth::syntheticIntrinsics(640, 480);
+  preprocess::FramePreprocessor pre{cfg.preprocess, K, 5000.0};
+  synth::RenderedFrame raw;
+  preprocess::FramePyramid frame;
+  map::SurfelMap surfels{cfg.map};
+  map::SplatRenderer renderer{cfg.render, K, 640, 480};
+  map::SurfelFusion fusion{cfg.fusion};
+  Pose pose;
+  Fixture() {
+    const synth::Scene scene = synth::makeDefaultScene();
+    synth::RenderConfig rc;
+    rc.K = K;
+    for (int i = 0; i < 12; ++i) {
+      const Pose T = synth::cameraPose({}, i / 30.0);
+      raw = synth::render(scene, T, rc, static_cast<std::uint64_t>(i));
+      frame = pre.process(raw.rgb, raw.depth);
+      if (i < 11) {
+        const auto index = renderer.renderPoints(surfels, T, map::SurfelFilter::Active, i);
+        fusion.fuse(surfels, frame, index, T, i);
+      }
+      pose = T;
+    }
+  }
+};
+
+Fixture& fixture() {
+  static Fixture f;  // benchmark-local; built once
+  return f;
+}
+
+void BM_BilateralFilter(benchmark::State& state) {
+  auto& f = fixture();
+  const cv::Mat d = preprocess::depthToMetres(f.raw.depth, 5000.0, 0.3, 3.0);
+  for (auto _ : state) benchmark::DoNotOptimize(preprocess::bilateralFilterDepth(d, f.cfg.preprocess));
+}
+BENCHMARK(BM_BilateralFilter)->Unit(benchmark::kMillisecond);
+
+void BM_Preprocess(benchmark::State& state) {
+  auto& f = fixture();
+  for (auto _ : state) benchmark::DoNotOptimize(f.pre.process(f.raw.rgb, f.raw.depth));
+}
+BENCHMARK(BM_Preprocess)->Unit(benchmark::kMillisecond);
+
+void BM_SplatPrediction(benchmark::State& state) {
+  auto& f = fixture();
+  for (auto _ : state)
+    benchmark::DoNotOptimize(f.renderer.render(f.surfels, f.pose, map::SurfelFilter::Active, 11, true));
+  state.counters["surfels"] = static_cast<double>(f.surfels.size());
+}
+BENCHMARK(BM_SplatPrediction)->Unit(benchmark::kMillisecond);
+
+void BM_PointIndexMap(benchmark::State& state) {
+  auto& f = fixture();
+  for (auto _ : state) benchmark::DoNotOptimize(f.renderer.renderPoints(f.surfels, f.pose, map::SurfelFilter::Active, 11));
+}
+BENCHMARK(BM_PointIndexMap)->Unit(benchmark::kMillisecond);
+
+void BM_GaussNewtonIterationLevel0(benchmark::State& state) {
+  auto& f = fixture();
+  const auto model = f.renderer.render(f.surfels, f.pose, map::SurfelFilter::Active, 11, true);
+  tracking::JointTracker tracker(f.cfg.tracker);
+  const double w = state.range(0) ? 0.01 : 0.0;
+  for (auto _ : state) {
+    Eigen::Matrix<double, 6, 6> A;
+    Eigen::Matrix<double, 6, 1> b;
+    std::size_t ni, nr;
+    double si, sr;
+    tracker.buildSystem(f.frame.levels[0], model.levels[0], model.pose, f.pose, w, 0.05, A, b, ni, nr, si, sr);
+    benchmark::DoNotOptimize(A);
+  }
+}
+BENCHMARK(BM_GaussNewtonIterationLevel0)->Arg(0)->Arg(1)->ArgName("rgb")->Unit(benchmark::kMillisecond);
+
+void BM_Fusion(benchmark::State& state) {
+  auto& f = fixture();
+  for (auto _ : state) {
+    state.PauseTiming();
+    map::SurfelMap copy = f.surfels;
+    state.ResumeTiming();
+    const auto index = f.renderer.renderPoints(copy, f.pose, map::SurfelFilter::Active, 11);
+    benchmark::DoNotOptimize(f.fusion.fuse(copy, f.frame, index, f.pose, 11));
+  }
+}
+BENCHMARK(BM_Fusion)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();

@@ -1,0 +1,88 @@
+#pragma once
+/// Model prediction: renders surfels from a pose into vertex, normal, colour,
+/// surfel-index and instance-label maps, with a z-buffer and disc coverage.
+/// Only surfels in cells the frustum can see are touched.
+#include <array>
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "instamap/core/camera.hpp"
+#include "instamap/core/pose.hpp"
+#include "instamap/map/surfel_map.hpp"
+#include "instamap/preprocess/frame_preprocessor.hpp"
+
+namespace instamap::map {
+
+struct RenderConfig {
+  double near = 0.2;            ///< metres
+  double far = 4.0;             ///< metres; culling distance
+  int max_splat_radius_px = 6;  ///< clamp of a disc's projected radius at level 0
+};
+
+enum class SurfelFilter {
+  StableActive,  ///< model prediction for tracking
+  Active,        ///< fusion association (stable and unstable)
+  All            ///< evaluation (everything, e.g. the final map)
+};
+
+/// Depth along the ray through pixel (u, v) where it meets the disc (camera
+/// frame, ray (x, y, 1)); negative when the ray misses the disc or the disc
+/// faces away from the camera.
+inline float rayDiscDepth(float x, float y, const Eigen::Vector3f& centre, const Eigen::Vector3f& n, float radius) {
+  const float nd = n.x() * x + n.y() * y + n.z();
+  const float np = n.dot(centre);
+  if (np >= 0.0f || nd > -1e-4f) return -1.0f;  // back-facing or grazing
+  const float t = np / nd;
+  const Eigen::Vector3f hit(t * x, t * y, t);
+  return (hit - centre).squaredNorm() <= radius * radius ? t : -1.0f;
+}
+
+struct ModelLevel {
+  cv::Mat vertex;     ///< CV_32FC3 world frame, NaN x = empty
+  cv::Mat normal;     ///< CV_32FC3 world frame
+  cv::Mat intensity;  ///< CV_32F [0, 1]
+  cv::Mat grad_x, grad_y;
+  cv::Mat depth;      ///< CV_32F camera-frame z, 0 = empty
+};
+
+struct RenderedModel {
+  Pose pose = Pose::Identity();  ///< camera-to-world pose rendered from
+  cv::Mat index;     ///< CV_32S surfel index, -1 = empty (level 0)
+  cv::Mat instance;  ///< CV_32S instance label (level 0)
+  cv::Mat colour;    ///< CV_8UC3 BGR (level 0)
+  std::array<ModelLevel, preprocess::kLevels> levels;
+  std::size_t surfels_considered = 0;  ///< after culling
+};
+
+class SplatRenderer {
+public:
+  SplatRenderer(const RenderConfig& config, const Intrinsics& K, int width, int height);
+
+  /// Renders discs at level 0 (and, with pyramid, subsamples levels 1..2
+  /// with intensity gradients, as tracking needs).
+  RenderedModel render(const SurfelMap& map, const Pose& camera_to_world, SurfelFilter filter, int now,
+                       bool pyramid) const;
+
+  /// Index map for fusion: each surfel at the one pixel its centre projects
+  /// to (nearest wins), so that neighbouring pixels can find their own surfel.
+  /// Fills index and levels[0].depth (the surfel centre's z) only.
+  RenderedModel renderPoints(const SurfelMap& map, const Pose& camera_to_world, SurfelFilter filter, int now) const;
+
+  const Intrinsics& intrinsics() const { return K_; }
+  int width() const { return width_; }
+  int height() const { return height_; }
+
+private:
+  void cull(const SurfelMap& map, const Pose& camera_to_world, RenderedModel& out) const;
+  RenderConfig config_;
+  Intrinsics K_;
+  int width_, height_;
+  mutable std::unique_ptr<std::atomic<std::uint64_t>[]> zbuffer_;
+  mutable std::vector<std::uint32_t> candidates_;
+};
+
+}  // namespace instamap::map

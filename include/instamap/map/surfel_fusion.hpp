@@ -1,0 +1,92 @@
+#pragma once
+/// Fusion of a tracked frame into the surfel map (Keller et al. 2013,
+/// ElasticFusion Sec. 3): association through the rendered index map,
+/// confidence-weighted averaging, new unstable surfels for unmatched pixels,
+/// free-space and redundancy clean-up.
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "instamap/core/pose.hpp"
+#include "instamap/map/splat_renderer.hpp"
+#include "instamap/map/surfel_map.hpp"
+#include "instamap/preprocess/frame_preprocessor.hpp"
+
+namespace instamap::map {
+
+struct FusionConfig {
+  double confidence_sigma = 0.6;    ///< sigma of alpha = exp(-gamma^2 / (2 sigma^2))
+  double depth_window = 0.01;       ///< metres: association window at 1 m ...
+  double depth_window_quadratic = 0.02;  ///< ... plus this times z^2
+  double normal_angle_deg = 30.0;   ///< association normal window
+  double max_radius_growth = 1.5;   ///< skip the geometric update when the new radius is larger than this times the old
+  double min_incidence_cos = 0.5;   ///< radius = sqrt(2) z / f / max(cos, this)  (at most 2x at grazing angles)
+  double max_radius = 0.05;         ///< metres
+  bool free_space_removal = true;   ///< remove unstable surfels the measurement sees through
+  bool merge_redundant = true;      ///< merge unstable surfels into a coinciding stable neighbour
+  double merge_distance = 0.5;      ///< ... when closer than this times the stable one's radius (neighbours sit ~0.7 apart)
+};
+
+/// Per-pixel extra input to fusion from the semantics module (optional).
+struct PixelSemantics {
+  cv::Mat instance;  ///< CV_32S instance id to give new/updated surfels (0 = none)
+  cv::Mat p_object;  ///< CV_32F non-background probability of each pixel
+};
+
+struct FusionStats {
+  std::size_t updated = 0, added = 0, removed_free_space = 0, merged = 0, removed_stale = 0, dropped_capacity = 0;
+};
+
+// ---- per-surfel maths (pure) -------------------------------------------------
+
+/// Measurement confidence alpha = exp(-gamma^2 / (2 sigma^2)), gamma the
+/// pixel's distance from the principal point normalised by the largest one.
+inline float measurementConfidence(float u, float v, float cx, float cy, float sigma) {
+  const float gamma2 = ((u - cx) * (u - cx) + (v - cy) * (v - cy)) / (cx * cx + cy * cy);
+  return std::exp(-gamma2 / (2.0f * sigma * sigma));
+}
+
+/// Surfel radius from depth, focal length and the cosine between the normal
+/// and the viewing ray (clamped below at min_cos), capped at max_radius.
+inline float surfelRadius(float z, float f, float cos_incidence, float min_cos, float max_radius) {
+  const float r = 1.41421356f * z / f / std::max(std::abs(cos_incidence), min_cos);
+  return std::min(r, max_radius);
+}
+
+/// Association window (metres) at depth z.
+inline float depthWindow(const FusionConfig& c, float z) {
+  const double zd = z;
+  return static_cast<float>(c.depth_window + c.depth_window_quadratic * zd * zd);
+}
+
+/// Confidence-weighted average of one surfel with a measurement (in place).
+/// Geometry is updated only when the measurement's radius is not much larger.
+void fuseMeasurement(SurfelMap& map, std::size_t i, const Eigen::Vector3f& p, const Eigen::Vector3f& n,
+                     const Eigen::Vector3f& colour, float radius, float alpha, int now, float max_radius_growth);
+
+class SurfelFusion {
+public:
+  explicit SurfelFusion(const FusionConfig& config = {}) : config_(config) {}
+
+  /// Fuses the frame observed at pose T. `index_map` is the point index map
+  /// rendered from T (SplatRenderer::renderPoints, SurfelFilter::Active).
+  FusionStats fuse(SurfelMap& map, const preprocess::FramePyramid& frame, const RenderedModel& index_map,
+                   const Pose& T, int now, const PixelSemantics* semantics = nullptr) const;
+
+  const FusionConfig& config() const { return config_; }
+
+private:
+  FusionConfig config_;
+  // Scratch reused across frames; per-frame work touches only what the
+  // frame's pixels touch, never the whole map.
+  mutable std::vector<std::int64_t> candidate_;  // per pixel: surfel proposed, -1 none, -2 covered
+  mutable std::vector<std::int64_t> doomed_;     // per pixel: unstable surfel to remove, -1 none
+  mutable std::vector<std::int64_t> merged_;     // per pixel: surfel merged into a stable one, -1 none
+  mutable std::unique_ptr<std::atomic<std::uint64_t>[]> owner_;  // per surfel slot: packed (distance, pixel)
+  mutable std::size_t owner_size_ = 0;
+};
+
+}  // namespace instamap::map

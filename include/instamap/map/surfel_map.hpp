@@ -1,0 +1,106 @@
+#pragma once
+/// The surfel map: structure-of-arrays storage with stable indices, a free
+/// list, a spatial cell index for frustum culling, and the per-surfel fields
+/// of ElasticFusion plus the instance label and non-background probability.
+#include <cstdint>
+#include <functional>
+#include <queue>
+#include <unordered_map>
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace instamap::map {
+
+struct MapConfig {
+  std::size_t capacity = 4'000'000;  ///< maximum number of surfels (memory bound)
+  double cell_size = 0.4;            ///< spatial index cell edge (m)
+  double stable_confidence = 10.0;   ///< c_stable: surfels above it are stable
+  int unstable_timeout = 20;         ///< frames an unstable surfel may go without update
+  int active_window = 200;           ///< delta_t: older surfels are inactive (object surfels never)
+};
+
+using CellKey = std::int64_t;
+
+/// Cell of a world point (cells of `cell_size` metres).
+CellKey cellOf(const Eigen::Vector3f& p, float cell_size);
+/// Integer cell coordinates of a key.
+Eigen::Vector3i cellCoords(CellKey key);
+CellKey cellKey(const Eigen::Vector3i& c);
+
+/// One surfel's values, for adding and reading back.
+struct Surfel {
+  Eigen::Vector3f position = Eigen::Vector3f::Zero();
+  Eigen::Vector3f normal = Eigen::Vector3f::UnitZ();
+  Eigen::Vector3f colour = Eigen::Vector3f::Zero();  ///< RGB in [0, 255]
+  float confidence = 0.0f;
+  float radius = 0.0f;
+  std::int32_t init_time = 0;
+  std::int32_t last_update = 0;
+  std::int32_t instance = 0;     ///< 0 = none
+  float p_object = 0.0f;         ///< non-background probability p_o (frame average)
+  std::uint16_t observations = 0;  ///< frames that observed it (for the p_o average)
+  std::uint8_t refine_count = 0;   ///< boundary-refinement confidence theta(s)
+  std::uint8_t refine_frames = 0;  ///< frames since the refinement window started
+};
+
+class SurfelMap {
+public:
+  explicit SurfelMap(const MapConfig& config = {});
+
+  // Structure of arrays (index = surfel id; dead slots have alive == 0).
+  std::vector<Eigen::Vector3f> position, normal, colour;
+  std::vector<float> confidence, radius, p_object;
+  std::vector<std::int32_t> init_time, last_update, instance;
+  std::vector<std::uint16_t> observations;
+  std::vector<std::uint8_t> refine_count, refine_frames, alive;
+
+  /// Adds a surfel; returns its index, or -1 when the map is at capacity.
+  std::int64_t add(const Surfel& s);
+  /// Removes surfel i (its slot is reused later).
+  void remove(std::size_t i);
+  /// Call after changing position[i]: keeps the spatial index right.
+  void moved(std::size_t i);
+  Surfel get(std::size_t i) const;
+
+  std::size_t size() const { return alive_count_; }  ///< live surfels
+  std::size_t slots() const { return position.size(); }  ///< including dead slots
+  std::size_t capacity() const { return config_.capacity; }
+  std::size_t droppedForCapacity() const { return dropped_; }
+  const MapConfig& config() const { return config_; }
+
+  bool isStable(std::size_t i) const { return confidence[i] > stable_; }
+  /// Active at time `now`: updated within the window, or part of an object.
+  bool isActive(std::size_t i, int now) const {
+    return instance[i] != 0 || now - last_update[i] <= config_.active_window;
+  }
+
+  /// Surfel indices whose cells overlap the axis-aligned box [lo, hi].
+  void collectInBox(const Eigen::Vector3f& lo, const Eigen::Vector3f& hi, std::vector<std::uint32_t>& out) const;
+  /// Cells and their members (read-only).
+  const std::unordered_map<CellKey, std::vector<std::uint32_t>>& cells() const { return cells_; }
+
+  /// Removes unstable surfels that went `unstable_timeout` frames without an
+  /// update. Amortised cost is the number of surfels added, not the map size.
+  std::size_t removeStaleUnstable(int now);
+
+  /// Bytes per surfel slot across all arrays.
+  static constexpr std::size_t bytesPerSurfel() {
+    return 3 * sizeof(Eigen::Vector3f) + 3 * sizeof(float) + 3 * sizeof(std::int32_t) + sizeof(std::uint16_t) +
+           3 * sizeof(std::uint8_t) + sizeof(CellKey) + sizeof(std::uint32_t);
+  }
+
+private:
+  void unlinkFromCell(std::size_t i);
+  MapConfig config_;
+  float stable_;  // config_.stable_confidence, as the arrays' type
+  std::vector<CellKey> cell_;         // cell of each slot
+  std::vector<std::uint32_t> slot_in_cell_;  // position inside its cell's list
+  std::unordered_map<CellKey, std::vector<std::uint32_t>> cells_;
+  std::vector<std::uint32_t> free_;
+  using Due = std::pair<std::int32_t, std::uint32_t>;  // (frame to check at, slot)
+  std::priority_queue<Due, std::vector<Due>, std::greater<Due>> unstable_queue_;
+  std::size_t alive_count_ = 0, dropped_ = 0;
+};
+
+}  // namespace instamap::map

@@ -1,0 +1,41 @@
+#pragma once
+/// Every parameter of every module in one place: MapperConfig, with a field
+/// registry so that --config files, --print-config and the documentation
+/// come from one list of names, defaults and help strings.
+#include <string>
+
+#include "instamap/map/splat_renderer.hpp"
+#include "instamap/map/surfel_fusion.hpp"
+#include "instamap/map/surfel_map.hpp"
+#include "instamap/preprocess/frame_preprocessor.hpp"
+#include "instamap/tracking/joint_tracker.hpp"
+#include "instamap/util/json.hpp"
+
+namespace instamap::pipeline {
+
+struct PipelineConfig {
+  double rgb_weight = 0.01;          ///< constant w_rgb (chosen by measurement, docs/benchmarks.md)
+  double min_stable_coverage = 0.3;  ///< below this share of rendered pixels, predict from all active surfels
+  bool constant_velocity = true;     ///< initial guess from the last inter-frame motion
+};
+
+struct MapperConfig {
+  preprocess::PreprocessConfig preprocess;
+  map::MapConfig map;
+  map::RenderConfig render;
+  tracking::TrackerConfig tracker;
+  map::FusionConfig fusion;
+  PipelineConfig pipeline;
+};
+
+/// All values as JSON: {"section": {"field": value, ...}, ...}.
+json::Value configToJson(const MapperConfig& config);
+/// Applies a (partial) JSON document; unknown sections or fields and values
+/// of the wrong type are errors naming `source` and the key.
+void applyConfigJson(MapperConfig& config, const json::Value& doc, const std::string& source);
+/// Reads a config file (throws InputError).
+void loadConfigFile(MapperConfig& config, const std::filesystem::path& file);
+/// A table: section.field, default, help (for --describe-config and docs).
+std::string describeConfig(const MapperConfig& config);
+
+}  // namespace instamap::pipeline

@@ -1,0 +1,64 @@
+#pragma once
+/// The mapping pipeline: composes preprocessing, model prediction, tracking
+/// and fusion for one frame at a time. It holds state, not algorithms.
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "instamap/core/camera.hpp"
+#include "instamap/map/splat_renderer.hpp"
+#include "instamap/map/surfel_fusion.hpp"
+#include "instamap/map/surfel_map.hpp"
+#include "instamap/pipeline/config.hpp"
+#include "instamap/preprocess/frame_preprocessor.hpp"
+#include "instamap/tracking/joint_tracker.hpp"
+#include "instamap/tracking/rgb_weight.hpp"
+
+namespace instamap::pipeline {
+
+struct StageTimes {  ///< milliseconds
+  double preprocess = 0, predict = 0, track = 0, fuse = 0, semantics = 0, total = 0;
+};
+
+struct FrameResult {
+  int index = 0;
+  Pose pose = Pose::Identity();
+  bool lost = false;
+  std::string lost_reason;
+  double w_rgb = 0.0;
+  tracking::TrackResult track;
+  map::FusionStats fusion;
+  StageTimes times;
+  bool predicted_from_unstable = false;  ///< stable surfels covered too little of the view
+};
+
+class Mapper {
+public:
+  Mapper(const MapperConfig& config, const CameraModel& camera, int width, int height,
+         std::unique_ptr<tracking::RgbWeightProvider> rgb_weight);
+
+  /// Tracks and fuses one frame (rgb CV_8UC3, depth CV_16UC1).
+  FrameResult process(const cv::Mat& rgb, const cv::Mat& depth, std::optional<double> predicted_weight = std::nullopt);
+
+  const map::SurfelMap& map() const { return map_; }
+  map::SurfelMap& map() { return map_; }
+  const map::SplatRenderer& renderer() const { return renderer_; }
+  const MapperConfig& config() const { return config_; }
+  const tracking::RgbWeightProvider& rgbWeight() const { return *rgb_weight_; }
+  int frames() const { return frame_; }
+  const Pose& pose() const { return pose_; }
+
+private:
+  MapperConfig config_;
+  preprocess::FramePreprocessor preprocessor_;
+  map::SurfelMap map_;
+  map::SplatRenderer renderer_;
+  tracking::JointTracker tracker_;
+  map::SurfelFusion fusion_;
+  std::unique_ptr<tracking::RgbWeightProvider> rgb_weight_;
+  int frame_ = 0;
+  Pose pose_ = Pose::Identity();
+  Pose motion_ = Pose::Identity();  // last inter-frame motion (camera frame)
+};
+
+}  // namespace instamap::pipeline

@@ -1,0 +1,58 @@
+#pragma once
+/// Frame-to-model tracking: E = E_icp + w_rgb E_rgb minimised by Gauss-Newton
+/// on SE(3) over a 3-level pyramid, coarse to fine (seed paper Eq. 1,
+/// ElasticFusion Eqs. 2-6).
+#include <array>
+#include <string>
+
+#include "instamap/core/pose.hpp"
+#include "instamap/map/splat_renderer.hpp"
+#include "instamap/preprocess/frame_preprocessor.hpp"
+
+namespace instamap::tracking {
+
+struct TrackerConfig {
+  std::array<int, 3> iterations{10, 5, 4};  ///< per level, finest (0) to coarsest (2)
+  double icp_max_distance = 0.1;     ///< metres: pairs farther apart are rejected
+  double icp_max_angle_deg = 20.0;   ///< degrees between live and model normals
+  double rgb_min_gradient = 0.004;   ///< |grad I| (intensity/pixel) for a pixel to count
+  double rgb_depth_gate = 0.05;      ///< metres: model and live depth must agree (occlusion)
+  double rgb_huber_k = 1.345;        ///< Huber threshold in units of the RMS residual
+  double rgb_initial_sigma = 0.05;   ///< RMS assumed before the first iteration
+  double min_inlier_fraction = 0.03; ///< of level-0 pixels, else the frame is lost
+  double max_translation = 0.25;     ///< metres per frame, else lost
+  double max_rotation_deg = 20.0;    ///< degrees per frame, else lost
+  double convergence = 1e-6;         ///< |xi| below which a level stops early
+};
+
+struct TrackResult {
+  Pose pose = Pose::Identity();
+  bool lost = false;
+  std::string reason;
+  int iterations = 0;
+  std::size_t icp_inliers = 0, rgb_inliers = 0;
+  double icp_rmse = 0.0, rgb_rmse = 0.0;
+};
+
+class JointTracker {
+public:
+  explicit JointTracker(const TrackerConfig& config = {}) : config_(config) {}
+
+  /// Aligns `live` to `model` starting from `guess` (camera-to-world).
+  TrackResult track(const preprocess::FramePyramid& live, const map::RenderedModel& model, const Pose& guess,
+                    double w_rgb) const;
+
+  /// One Gauss-Newton system at one level (exposed for tests and benchmarks):
+  /// fills A (6x6) and b (6) with sum w J^T J and -sum w J^T r.
+  void buildSystem(const preprocess::Level& live, const map::ModelLevel& model, const Pose& model_pose,
+                   const Pose& estimate, double w_rgb, double rgb_sigma, Eigen::Matrix<double, 6, 6>& A,
+                   Eigen::Matrix<double, 6, 1>& b, std::size_t& icp_n, std::size_t& rgb_n, double& icp_sq,
+                   double& rgb_sq) const;
+
+  const TrackerConfig& config() const { return config_; }
+
+private:
+  TrackerConfig config_;
+};
+
+}  // namespace instamap::tracking

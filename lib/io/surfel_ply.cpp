@@ -1,0 +1,47 @@
+#include "instamap/io/surfel_ply.hpp"
+
+#include <cstring>
+#include <fstream>
+#include <vector>
+
+#include "instamap/core/error.hpp"
+
+namespace instamap::io {
+
+std::size_t writeSurfelPly(const std::filesystem::path& file, const map::SurfelMap& m,
+                           const std::function<bool(std::size_t)>& keep) {
+  std::vector<std::size_t> ids;
+  for (std::size_t i = 0; i < m.slots(); ++i)
+    if (m.alive[i] && (!keep || keep(i))) ids.push_back(i);
+  std::ofstream out(file, std::ios::binary | std::ios::trunc);
+  if (!out) throw InputError(file, "cannot open for writing");
+  out << "ply\nformat binary_little_endian 1.0\ncomment instamap surfel map\nelement vertex " << ids.size()
+      << "\nproperty float x\nproperty float y\nproperty float z\nproperty float nx\nproperty float ny\nproperty float nz\n"
+         "property uchar red\nproperty uchar green\nproperty uchar blue\nproperty float radius\nproperty float confidence\n"
+         "property int instance\nproperty float p_o\nend_header\n";
+  constexpr std::size_t kRecord = 6 * 4 + 3 + 4 * 4;
+  std::vector<char> buf(kRecord * ids.size());
+  char* p = buf.data();
+  auto put = [&p](const void* src, std::size_t n) {
+    std::memcpy(p, src, n);
+    p += n;
+  };
+  for (const std::size_t i : ids) {
+    put(m.position[i].data(), 12);
+    put(m.normal[i].data(), 12);
+    for (int k = 0; k < 3; ++k) {
+      const float c = m.colour[i][k];
+      const auto b = static_cast<unsigned char>(c < 0 ? 0 : c > 255 ? 255 : c + 0.5f);
+      put(&b, 1);
+    }
+    put(&m.radius[i], 4);
+    put(&m.confidence[i], 4);
+    put(&m.instance[i], 4);
+    put(&m.p_object[i], 4);
+  }
+  out.write(buf.data(), static_cast<std::streamsize>(buf.size()));
+  if (!out) throw InputError(file, "write failed");
+  return ids.size();
+}
+
+}  // namespace instamap::io

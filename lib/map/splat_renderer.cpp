@@ -1,0 +1,203 @@
+#include "instamap/map/splat_renderer.hpp"
+
+#include <cmath>
+#include <cstring>
+#include <limits>
+
+#include <opencv2/imgproc.hpp>
+
+namespace instamap::map {
+namespace {
+
+constexpr std::uint64_t kEmpty = ~std::uint64_t{0};
+const float kNaN = std::numeric_limits<float>::quiet_NaN();
+
+/// Depth and index packed so that the smaller depth wins (positive floats
+/// order like their bit patterns); ties go to the smaller index.
+std::uint64_t pack(float depth, std::uint32_t index) {
+  std::uint32_t bits;
+  std::memcpy(&bits, &depth, sizeof bits);
+  return (static_cast<std::uint64_t>(bits) << 32) | index;
+}
+
+void atomicMin(std::atomic<std::uint64_t>& slot, std::uint64_t value) {
+  std::uint64_t cur = slot.load(std::memory_order_relaxed);
+  while (value < cur && !slot.compare_exchange_weak(cur, value, std::memory_order_relaxed)) {
+  }
+}
+
+/// Level l from level l-1 by taking one pixel of each 2x2 block (model
+/// vertices are 3D points, so no interpolation is needed).
+ModelLevel subsample(const ModelLevel& src) {
+  ModelLevel dst;
+  const int w = src.vertex.cols / 2, h = src.vertex.rows / 2;
+  dst.vertex.create(h, w, CV_32FC3);
+  dst.normal.create(h, w, CV_32FC3);
+  dst.depth.create(h, w, CV_32F);
+  for (int v = 0; v < h; ++v)
+    for (int u = 0; u < w; ++u) {
+      dst.vertex.at<cv::Vec3f>(v, u) = src.vertex.at<cv::Vec3f>(2 * v, 2 * u);
+      dst.normal.at<cv::Vec3f>(v, u) = src.normal.at<cv::Vec3f>(2 * v, 2 * u);
+      dst.depth.at<float>(v, u) = src.depth.at<float>(2 * v, 2 * u);
+    }
+  cv::resize(src.intensity, dst.intensity, cv::Size(w, h), 0, 0, cv::INTER_AREA);
+  return dst;
+}
+
+}  // namespace
+
+SplatRenderer::SplatRenderer(const RenderConfig& config, const Intrinsics& K, int width, int height)
+    : config_(config), K_(K), width_(width), height_(height),
+      zbuffer_(std::make_unique<std::atomic<std::uint64_t>[]>(static_cast<std::size_t>(width) * height)) {}
+
+void SplatRenderer::cull(const SurfelMap& map, const Pose& T_wc, RenderedModel& out) const {
+  const int W = width_, H = height_;
+  // Frustum culling: the box around the camera centre and the far corners.
+  const Eigen::Vector3d t = T_wc.translation();
+  Eigen::Vector3d lo = t, hi = t;
+  for (const auto& [u, v] : {std::pair<double, double>{0, 0}, {W - 1.0, 0}, {0, H - 1.0}, {W - 1.0, H - 1.0}}) {
+    const Eigen::Vector3d c = T_wc * K_.backproject(u, v, config_.far);
+    lo = lo.cwiseMin(c);
+    hi = hi.cwiseMax(c);
+  }
+  candidates_.clear();
+  map.collectInBox(lo.cast<float>(), hi.cast<float>(), candidates_);
+  out.surfels_considered = candidates_.size();
+}
+
+RenderedModel SplatRenderer::renderPoints(const SurfelMap& map, const Pose& T_wc, SurfelFilter filter, int now) const {
+  RenderedModel out;
+  out.pose = T_wc;
+  const int W = width_, H = height_, N = W * H;
+  cull(map, T_wc, out);
+  for (int i = 0; i < N; ++i) zbuffer_[static_cast<std::size_t>(i)].store(kEmpty, std::memory_order_relaxed);
+  const Eigen::Matrix3f Rcw = T_wc.linear().transpose().cast<float>();
+  const Eigen::Vector3f tcw = (-T_wc.linear().transpose() * T_wc.translation()).cast<float>();
+  const float fx = static_cast<float>(K_.fx), fy = static_cast<float>(K_.fy), cx = static_cast<float>(K_.cx),
+              cy = static_cast<float>(K_.cy), near = static_cast<float>(config_.near), far = static_cast<float>(config_.far);
+  const auto n_cand = static_cast<long>(candidates_.size());
+#pragma omp parallel for schedule(static)
+  for (long k = 0; k < n_cand; ++k) {
+    const std::uint32_t i = candidates_[static_cast<std::size_t>(k)];
+    if (filter == SurfelFilter::StableActive && !(map.isStable(i) && map.isActive(i, now))) continue;
+    if (filter == SurfelFilter::Active && !map.isActive(i, now)) continue;
+    const Eigen::Vector3f pc = Rcw * map.position[i] + tcw;
+    if (pc.z() < near || pc.z() > far) continue;
+    if ((Rcw * map.normal[i]).dot(pc) >= 0.0f) continue;  // back-facing
+    const int u = static_cast<int>(std::lround(fx * pc.x() / pc.z() + cx));
+    const int v = static_cast<int>(std::lround(fy * pc.y() / pc.z() + cy));
+    if (u < 0 || v < 0 || u >= W || v >= H) continue;
+    atomicMin(zbuffer_[static_cast<std::size_t>(v * W + u)], pack(pc.z(), i));
+  }
+  out.index.create(H, W, CV_32S);
+  out.levels[0].depth.create(H, W, CV_32F);
+#pragma omp parallel for
+  for (int y = 0; y < H; ++y) {
+    for (int x = 0; x < W; ++x) {
+      const std::uint64_t key = zbuffer_[static_cast<std::size_t>(y * W + x)].load(std::memory_order_relaxed);
+      if (key == kEmpty) {
+        out.index.at<int>(y, x) = -1;
+        out.levels[0].depth.at<float>(y, x) = 0.0f;
+        continue;
+      }
+      const auto bits = static_cast<std::uint32_t>(key >> 32);
+      float z;
+      std::memcpy(&z, &bits, sizeof z);
+      out.index.at<int>(y, x) = static_cast<int>(key & 0xFFFFFFFFu);
+      out.levels[0].depth.at<float>(y, x) = z;
+    }
+  }
+  return out;
+}
+
+RenderedModel SplatRenderer::render(const SurfelMap& map, const Pose& T_wc, SurfelFilter filter, int now,
+                                    bool pyramid) const {
+  RenderedModel out;
+  out.pose = T_wc;
+  const int W = width_, H = height_, N = W * H;
+  cull(map, T_wc, out);
+  for (int i = 0; i < N; ++i) zbuffer_[static_cast<std::size_t>(i)].store(kEmpty, std::memory_order_relaxed);
+  const Eigen::Matrix3d R = T_wc.linear();
+  const Eigen::Vector3d t = T_wc.translation();
+  const Eigen::Matrix3f Rcw = R.transpose().cast<float>();
+  const Eigen::Vector3f tcw = (-R.transpose() * t).cast<float>();
+  const float fx = static_cast<float>(K_.fx), fy = static_cast<float>(K_.fy), cx = static_cast<float>(K_.cx),
+              cy = static_cast<float>(K_.cy), near = static_cast<float>(config_.near),
+              far = static_cast<float>(config_.far);
+  const int max_r = config_.max_splat_radius_px;
+  const auto n_cand = static_cast<long>(candidates_.size());
+
+#pragma omp parallel for schedule(dynamic, 4096)
+  for (long k = 0; k < n_cand; ++k) {
+    const std::uint32_t i = candidates_[static_cast<std::size_t>(k)];
+    if (filter == SurfelFilter::StableActive && !(map.isStable(i) && map.isActive(i, now))) continue;
+    if (filter == SurfelFilter::Active && !map.isActive(i, now)) continue;
+    const Eigen::Vector3f pc = Rcw * map.position[i] + tcw;
+    if (pc.z() < near || pc.z() > far) continue;
+    const Eigen::Vector3f nc = Rcw * map.normal[i];
+    const float r = map.radius[i];
+    const float u = fx * pc.x() / pc.z() + cx, v = fy * pc.y() / pc.z() + cy;
+    // A disc of radius r projects inside a circle of about r f / z pixels.
+    const float rp = std::min(static_cast<float>(max_r), r * fx / pc.z());
+    const int u0 = std::max(0, static_cast<int>(std::ceil(u - rp))), u1 = std::min(W - 1, static_cast<int>(std::floor(u + rp)));
+    const int v0 = std::max(0, static_cast<int>(std::ceil(v - rp))), v1 = std::min(H - 1, static_cast<int>(std::floor(v + rp)));
+    for (int y = v0; y <= v1; ++y) {
+      const float ry = (static_cast<float>(y) - cy) / fy;
+      for (int x = u0; x <= u1; ++x) {
+        const float rx = (static_cast<float>(x) - cx) / fx;
+        const float z = rayDiscDepth(rx, ry, pc, nc, r);
+        if (z > 0.0f) atomicMin(zbuffer_[static_cast<std::size_t>(y * W + x)], pack(z, i));
+      }
+    }
+  }
+
+  out.index.create(H, W, CV_32S);
+  out.instance.create(H, W, CV_32S);
+  out.colour.create(H, W, CV_8UC3);
+  ModelLevel& L0 = out.levels[0];
+  L0.vertex.create(H, W, CV_32FC3);
+  L0.normal.create(H, W, CV_32FC3);
+  L0.intensity.create(H, W, CV_32F);
+  L0.depth.create(H, W, CV_32F);
+#pragma omp parallel for
+  for (int y = 0; y < H; ++y) {
+    for (int x = 0; x < W; ++x) {
+      const std::uint64_t key = zbuffer_[static_cast<std::size_t>(y * W + x)].load(std::memory_order_relaxed);
+      if (key == kEmpty) {
+        out.index.at<int>(y, x) = -1;
+        out.instance.at<int>(y, x) = 0;
+        out.colour.at<cv::Vec3b>(y, x) = cv::Vec3b(0, 0, 0);
+        L0.vertex.at<cv::Vec3f>(y, x) = cv::Vec3f(kNaN, kNaN, kNaN);
+        L0.normal.at<cv::Vec3f>(y, x) = cv::Vec3f(kNaN, kNaN, kNaN);
+        L0.intensity.at<float>(y, x) = 0.0f;
+        L0.depth.at<float>(y, x) = 0.0f;
+        continue;
+      }
+      const auto i = static_cast<std::uint32_t>(key & 0xFFFFFFFFu);
+      float z;
+      const auto bits = static_cast<std::uint32_t>(key >> 32);
+      std::memcpy(&z, &bits, sizeof z);
+      out.index.at<int>(y, x) = static_cast<int>(i);
+      out.instance.at<int>(y, x) = map.instance[i];
+      const Eigen::Vector3f& c = map.colour[i];  // RGB 0..255
+      out.colour.at<cv::Vec3b>(y, x) = cv::Vec3b(cv::saturate_cast<std::uint8_t>(c.z()), cv::saturate_cast<std::uint8_t>(c.y()),
+                                                 cv::saturate_cast<std::uint8_t>(c.x()));
+      // The ray's intersection with the disc, in world coordinates.
+      const double zd = z;
+      const Eigen::Vector3d pc((x - K_.cx) / K_.fx * zd, (y - K_.cy) / K_.fy * zd, zd);
+      const Eigen::Vector3f pw = (T_wc * pc).cast<float>();
+      L0.vertex.at<cv::Vec3f>(y, x) = cv::Vec3f(pw.x(), pw.y(), pw.z());
+      const Eigen::Vector3f& n = map.normal[i];
+      L0.normal.at<cv::Vec3f>(y, x) = cv::Vec3f(n.x(), n.y(), n.z());
+      L0.intensity.at<float>(y, x) = (0.299f * c.x() + 0.587f * c.y() + 0.114f * c.z()) * (1.0f / 255.0f);
+      L0.depth.at<float>(y, x) = z;
+    }
+  }
+  if (pyramid) {
+    for (int l = 1; l < preprocess::kLevels; ++l) out.levels[static_cast<std::size_t>(l)] = subsample(out.levels[static_cast<std::size_t>(l - 1)]);
+    for (auto& L : out.levels) preprocess::gradients(L.intensity, L.grad_x, L.grad_y);
+  }
+  return out;
+}
+
+}  // namespace instamap::map

@@ -1,0 +1,223 @@
+#include "instamap/map/surfel_fusion.hpp"
+
+#include <atomic>
+#include <cmath>
+#include <cstring>
+
+namespace instamap::map {
+namespace {
+
+constexpr std::uint64_t kNoOwner = ~std::uint64_t{0};
+constexpr std::int64_t kNone = -1, kCovered = -2;
+
+std::uint64_t packOwner(float dist2, std::uint32_t pixel) {
+  std::uint32_t bits;
+  std::memcpy(&bits, &dist2, sizeof bits);
+  return (static_cast<std::uint64_t>(bits) << 32) | pixel;
+}
+
+}  // namespace
+
+void fuseMeasurement(SurfelMap& m, std::size_t i, const Eigen::Vector3f& p, const Eigen::Vector3f& n,
+                     const Eigen::Vector3f& colour, float radius, float alpha, int now, float max_radius_growth) {
+  const float c = m.confidence[i], total = c + alpha;
+  if (radius <= max_radius_growth * m.radius[i]) {
+    m.position[i] = (c * m.position[i] + alpha * p) / total;
+    Eigen::Vector3f nn = c * m.normal[i] + alpha * n;
+    const float len = nn.norm();
+    if (len > 1e-6f) m.normal[i] = nn / len;
+    m.radius[i] = (c * m.radius[i] + alpha * radius) / total;
+  }
+  m.colour[i] = (c * m.colour[i] + alpha * colour) / total;
+  m.confidence[i] = total;
+  m.last_update[i] = now;
+}
+
+FusionStats SurfelFusion::fuse(SurfelMap& map, const preprocess::FramePyramid& frame, const RenderedModel& index_map,
+                               const Pose& T, int now, const PixelSemantics* semantics) const {
+  FusionStats stats;
+  const preprocess::Level& L0 = frame.levels[0];
+  const Intrinsics& K = L0.K;
+  const int W = frame.raw_depth.cols, H = frame.raw_depth.rows, N = W * H;
+  candidate_.assign(static_cast<std::size_t>(N), kNone);
+  doomed_.assign(static_cast<std::size_t>(N), kNone);
+  merged_.assign(static_cast<std::size_t>(N), kNone);
+  if (owner_size_ < map.slots()) {
+    // Grow geometrically; entries are kept at kNoOwner between frames.
+    const std::size_t n = std::max(map.slots(), 2 * owner_size_) + 1024;
+    auto grown = std::make_unique<std::atomic<std::uint64_t>[]>(n);
+    for (std::size_t i = 0; i < n; ++i) grown[i].store(kNoOwner, std::memory_order_relaxed);
+    owner_ = std::move(grown);
+    owner_size_ = n;
+  }
+  std::atomic<std::uint64_t>* owner = owner_.get();
+  const Eigen::Matrix3f R = T.linear().cast<float>();
+  const Eigen::Vector3f t = T.translation().cast<float>();
+  const Eigen::Matrix3f Rcw = R.transpose();
+  const Eigen::Vector3f tcw = -Rcw * t;
+  const float fx = static_cast<float>(K.fx), fy = static_cast<float>(K.fy), cx = static_cast<float>(K.cx),
+              cy = static_cast<float>(K.cy);
+  const float min_cos_normal = static_cast<float>(std::cos(config_.normal_angle_deg * M_PI / 180.0));
+  const float merge_factor = static_cast<float>(config_.merge_distance);
+
+  // Pass 1: each valid pixel looks for the surfel nearest its ray in a 3x3
+  // window of the point index map, agreeing in depth and normal; a surfel
+  // keeps the pixel nearest its projected centre.
+#pragma omp parallel for schedule(static)
+  for (int v = 0; v < H; ++v) {
+    const float* zr = frame.raw_depth.ptr<float>(v);
+    const auto* nr = L0.normal.ptr<cv::Vec3f>(v);
+    for (int u = 0; u < W; ++u) {
+      const std::size_t pix = static_cast<std::size_t>(v * W + u);
+      const float z = zr[u];
+      if (z <= 0.0f || std::isnan(nr[u][0])) continue;
+      const float win = depthWindow(config_, z);
+      const Eigen::Vector3f n_w = R * Eigen::Vector3f(nr[u][0], nr[u][1], nr[u][2]);
+      std::int64_t best = -1, best_stable = -1;
+      float best_d2 = 1e30f, best_stable_d2 = 1e30f;
+      for (int dy = -1; dy <= 1; ++dy) {
+        const int y = v + dy;
+        if (y < 0 || y >= H) continue;
+        for (int dx = -1; dx <= 1; ++dx) {
+          const int x = u + dx;
+          if (x < 0 || x >= W) continue;
+          const int j = index_map.index.at<int>(y, x);
+          if (j < 0) continue;
+          const auto J = static_cast<std::size_t>(j);
+          const float dz = index_map.levels[0].depth.at<float>(y, x) - z;
+          if (dz < -win) {
+            // The model lies in front of what the sensor sees through it: free space violated.
+            if (dx == 0 && dy == 0 && config_.free_space_removal && !map.isStable(J)) doomed_[pix] = j;
+            continue;
+          }
+          if (dz > win || n_w.dot(map.normal[J]) < min_cos_normal) continue;  // another surface
+          const Eigen::Vector3f pc = Rcw * map.position[J] + tcw;
+          const float du = fx * pc.x() / pc.z() + cx - static_cast<float>(u);
+          const float dv = fy * pc.y() / pc.z() + cy - static_cast<float>(v);
+          const float d2 = du * du + dv * dv;
+          if (d2 < best_d2 || (d2 == best_d2 && map.confidence[J] > map.confidence[static_cast<std::size_t>(best)])) {
+            best_d2 = d2;
+            best = j;
+          }
+          if (map.isStable(J) && d2 < best_stable_d2) {
+            best_stable_d2 = d2;
+            best_stable = j;
+          }
+        }
+      }
+      if (best < 0) continue;  // no surfel for this pixel: a new one (pass 3)
+      std::int64_t target = best;
+      const auto B = static_cast<std::size_t>(best);
+      if (config_.merge_redundant && best_stable >= 0 && best_stable != best && !map.isStable(B)) {
+        // An unstable surfel coinciding with a stable one is redundant.
+        const auto S = static_cast<std::size_t>(best_stable);
+        if ((map.position[S] - map.position[B]).norm() < merge_factor * map.radius[S]) {
+          merged_[pix] = best;
+          target = best_stable;
+        }
+      }
+      candidate_[pix] = target;
+      const float d2 = target == best ? best_d2 : best_stable_d2;
+      const std::uint64_t key = packOwner(d2, static_cast<std::uint32_t>(pix));
+      std::atomic<std::uint64_t>& slot = owner[static_cast<std::size_t>(target)];
+      std::uint64_t cur = slot.load(std::memory_order_relaxed);
+      while (key < cur && !slot.compare_exchange_weak(cur, key, std::memory_order_relaxed)) {
+      }
+    }
+  }
+
+  // Pass 2: owners update their surfel (each surfel once: no races); other
+  // proposing pixels are covered by it and add nothing.
+  const float sigma = static_cast<float>(config_.confidence_sigma), min_cos = static_cast<float>(config_.min_incidence_cos),
+              max_r = static_cast<float>(config_.max_radius), growth = static_cast<float>(config_.max_radius_growth);
+  std::size_t updated = 0;
+#pragma omp parallel for schedule(static) reduction(+ : updated)
+  for (int v = 0; v < H; ++v) {
+    for (int u = 0; u < W; ++u) {
+      const std::size_t pix = static_cast<std::size_t>(v * W + u);
+      const std::int64_t c = candidate_[pix];
+      if (c < 0) continue;
+      const auto i = static_cast<std::size_t>(c);
+      if ((owner[i].load(std::memory_order_relaxed) & 0xFFFFFFFFu) != pix) {
+        candidate_[pix] = kCovered;
+        continue;
+      }
+      const float z = frame.raw_depth.at<float>(v, u);
+      const Eigen::Vector3f pc((static_cast<float>(u) - cx) * z / fx, (static_cast<float>(v) - cy) * z / fy, z);
+      const cv::Vec3f& nc = L0.normal.at<cv::Vec3f>(v, u);
+      const Eigen::Vector3f ncv(nc[0], nc[1], nc[2]);
+      const float cos_inc = ncv.dot(-pc.normalized());
+      const cv::Vec3b& bgr = frame.colour.at<cv::Vec3b>(v, u);
+      fuseMeasurement(map, i, R * pc + t, R * ncv, Eigen::Vector3f(bgr[2], bgr[1], bgr[0]),
+                      surfelRadius(z, fx, cos_inc, min_cos, max_r), measurementConfidence(static_cast<float>(u), static_cast<float>(v), cx, cy, sigma),
+                      now, growth);
+      if (semantics) {
+        // p_o: running average over the frames that observed the surfel.
+        const float po = semantics->p_object.at<float>(v, u);
+        const auto obs = static_cast<float>(map.observations[i]);
+        map.p_object[i] = (map.p_object[i] * obs + po) / (obs + 1.0f);
+        const int inst = semantics->instance.at<int>(v, u);
+        if (inst != 0) map.instance[i] = inst;
+      }
+      if (map.observations[i] < 65535) ++map.observations[i];
+      ++updated;
+    }
+  }
+  stats.updated = updated;
+  for (std::size_t pix = 0; pix < candidate_.size(); ++pix) {
+    if (candidate_[pix] >= 0) map.moved(static_cast<std::size_t>(candidate_[pix]));  // owners only, now
+  }
+
+  // Pass 3: unmatched valid pixels become new unstable surfels (in pixel order).
+  for (int v = 0; v < H; ++v) {
+    for (int u = 0; u < W; ++u) {
+      const std::size_t pix = static_cast<std::size_t>(v * W + u);
+      if (candidate_[pix] != kNone) continue;
+      const float z = frame.raw_depth.at<float>(v, u);
+      const cv::Vec3f& nc = L0.normal.at<cv::Vec3f>(v, u);
+      if (z <= 0.0f || std::isnan(nc[0])) continue;
+      const Eigen::Vector3f pc((static_cast<float>(u) - cx) * z / fx, (static_cast<float>(v) - cy) * z / fy, z);
+      const Eigen::Vector3f ncv(nc[0], nc[1], nc[2]);
+      const cv::Vec3b& bgr = frame.colour.at<cv::Vec3b>(v, u);
+      Surfel s;
+      s.position = R * pc + t;
+      s.normal = R * ncv;
+      s.colour = Eigen::Vector3f(bgr[2], bgr[1], bgr[0]);
+      s.confidence = measurementConfidence(static_cast<float>(u), static_cast<float>(v), cx, cy, sigma);
+      s.radius = surfelRadius(z, fx, ncv.dot(-pc.normalized()), min_cos, max_r);
+      s.init_time = s.last_update = now;
+      s.observations = 1;
+      if (semantics) {
+        s.p_object = semantics->p_object.at<float>(v, u);
+        s.instance = semantics->instance.at<int>(v, u);
+      }
+      if (map.add(s) >= 0) {
+        ++stats.added;
+      } else {
+        ++stats.dropped_capacity;
+      }
+    }
+  }
+
+  // Pass 4: clean-up of surfels no pixel updated, then reset the owners touched.
+  auto updatedThisFrame = [&](std::size_t i) { return owner[i].load(std::memory_order_relaxed) != kNoOwner; };
+  for (std::size_t pix = 0; pix < doomed_.size(); ++pix) {
+    const std::int64_t d = doomed_[pix], m = merged_[pix];
+    if (d >= 0 && map.alive[static_cast<std::size_t>(d)] && !updatedThisFrame(static_cast<std::size_t>(d))) {
+      map.remove(static_cast<std::size_t>(d));
+      ++stats.removed_free_space;
+    }
+    if (m >= 0 && map.alive[static_cast<std::size_t>(m)] && !updatedThisFrame(static_cast<std::size_t>(m))) {
+      // Its pixel's measurement went to the stable surfel it coincides with.
+      map.remove(static_cast<std::size_t>(m));
+      ++stats.merged;
+    }
+  }
+  for (std::size_t pix = 0; pix < candidate_.size(); ++pix) {
+    if (candidate_[pix] >= 0) owner[candidate_[pix]].store(kNoOwner, std::memory_order_relaxed);
+  }
+  stats.removed_stale = map.removeStaleUnstable(now);
+  return stats;
+}
+
+}  // namespace instamap::map

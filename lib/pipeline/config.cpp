@@ -1,0 +1,205 @@
+#include "instamap/pipeline/config.hpp"
+
+#include <iomanip>
+#include <sstream>
+#include <stdexcept>
+
+#include "instamap/core/error.hpp"
+
+namespace instamap::pipeline {
+namespace {
+
+/// One visitor interface for writing, reading and describing fields.
+struct Visitor {
+  virtual ~Visitor() = default;
+  virtual void section(const char* name) = 0;
+  virtual void field(const char* name, double& v, const char* help) = 0;
+  virtual void field(const char* name, int& v, const char* help) = 0;
+  virtual void field(const char* name, bool& v, const char* help) = 0;
+  virtual void field(const char* name, std::size_t& v, const char* help) = 0;
+  void field(const char* name, std::array<int, 3>& v, const char* help) {
+    // Exposed as three fields: finest, middle, coarsest level.
+    const std::string base(name);
+    const std::string n0 = base + "_level0", n1 = base + "_level1", n2 = base + "_level2";
+    const std::string h = std::string(help);
+    field(n0.c_str(), v[0], (h + " (level 0, finest)").c_str());
+    field(n1.c_str(), v[1], (h + " (level 1)").c_str());
+    field(n2.c_str(), v[2], (h + " (level 2, coarsest)").c_str());
+  }
+};
+
+void visitAll(Visitor& v, MapperConfig& c) {
+  v.section("preprocess");
+  auto& p = c.preprocess;
+  v.field("min_depth", p.min_depth, "metres; closer depth is invalid");
+  v.field("max_depth", p.max_depth, "metres; depth cutoff");
+  v.field("bilateral_radius", p.bilateral_radius, "bilateral filter half window (pixels)");
+  v.field("bilateral_sigma_space", p.bilateral_sigma_space, "bilateral spatial sigma (pixels)");
+  v.field("bilateral_sigma_depth", p.bilateral_sigma_depth, "bilateral range sigma (metres)");
+  v.field("pyramid_depth_gate", p.pyramid_depth_gate, "metres; depth downsampling ignores block members farther than this");
+
+  v.section("map");
+  auto& m = c.map;
+  v.field("capacity", m.capacity, "maximum number of surfels");
+  v.field("cell_size", m.cell_size, "spatial index cell edge (metres)");
+  v.field("stable_confidence", m.stable_confidence, "c_stable: surfels above this confidence are stable");
+  v.field("unstable_timeout", m.unstable_timeout, "frames an unstable surfel may go without an update");
+  v.field("active_window", m.active_window, "delta_t: surfels not updated for this many frames are inactive (object surfels never)");
+
+  v.section("render");
+  auto& r = c.render;
+  v.field("near", r.near, "metres");
+  v.field("far", r.far, "metres; frustum culling distance");
+  v.field("max_splat_radius_px", r.max_splat_radius_px, "largest projected disc radius (pixels)");
+
+  v.section("tracker");
+  auto& t = c.tracker;
+  v.field("iterations", t.iterations, "Gauss-Newton iterations");
+  v.field("icp_max_distance", t.icp_max_distance, "metres; ICP pairs farther apart are rejected");
+  v.field("icp_max_angle_deg", t.icp_max_angle_deg, "degrees; ICP pairs with normals further apart are rejected");
+  v.field("rgb_min_gradient", t.rgb_min_gradient, "intensity per pixel; weaker model gradients do not count");
+  v.field("rgb_depth_gate", t.rgb_depth_gate, "metres; photometric pairs whose depths differ more are occluded");
+  v.field("rgb_huber_k", t.rgb_huber_k, "Huber threshold in RMS units of the photometric residual");
+  v.field("rgb_initial_sigma", t.rgb_initial_sigma, "photometric RMS assumed before the first iteration");
+  v.field("min_inlier_fraction", t.min_inlier_fraction, "share of level-0 pixels that must be ICP inliers");
+  v.field("max_translation", t.max_translation, "metres per frame; larger steps mark the frame lost");
+  v.field("max_rotation_deg", t.max_rotation_deg, "degrees per frame; larger steps mark the frame lost");
+  v.field("convergence", t.convergence, "a level stops when |xi| falls below this");
+
+  v.section("fusion");
+  auto& f = c.fusion;
+  v.field("confidence_sigma", f.confidence_sigma, "sigma of the radial measurement confidence");
+  v.field("depth_window", f.depth_window, "metres; association depth window ...");
+  v.field("depth_window_quadratic", f.depth_window_quadratic, "... plus this times depth^2");
+  v.field("normal_angle_deg", f.normal_angle_deg, "degrees; association normal window");
+  v.field("max_radius_growth", f.max_radius_growth, "skip the geometric update when the new radius exceeds this times the old");
+  v.field("min_incidence_cos", f.min_incidence_cos, "radius clamp at grazing angles");
+  v.field("max_radius", f.max_radius, "metres");
+  v.field("free_space_removal", f.free_space_removal, "remove unstable surfels seen through");
+  v.field("merge_redundant", f.merge_redundant, "merge unstable surfels into coinciding stable ones");
+  v.field("merge_distance", f.merge_distance, "... closer than this times the stable surfel's radius");
+
+  v.section("pipeline");
+  auto& q = c.pipeline;
+  v.field("rgb_weight", q.rgb_weight, "constant photometric weight w_rgb");
+  v.field("min_stable_coverage", q.min_stable_coverage, "predict from all active surfels when stable ones cover less than this share");
+  v.field("constant_velocity", q.constant_velocity, "initial guess from the last inter-frame motion");
+}
+
+struct Writer : Visitor {
+  json::Value doc = json::Value(json::Object{});
+  std::string cur;
+  void section(const char* n) override {
+    cur = n;
+    doc.set(cur, json::Value(json::Object{}));
+  }
+  json::Value& sec() { return const_cast<json::Value&>(*doc.find(cur)); }
+  void field(const char* n, double& v, const char*) override { sec().set(n, v); }
+  void field(const char* n, int& v, const char*) override { sec().set(n, v); }
+  void field(const char* n, bool& v, const char*) override { sec().set(n, v); }
+  void field(const char* n, std::size_t& v, const char*) override { sec().set(n, v); }
+  using Visitor::field;
+};
+
+struct Reader : Visitor {
+  const json::Value& doc;
+  std::string source, cur;
+  const json::Value* sec = nullptr;
+  std::vector<std::string> seen;
+  Reader(const json::Value& d, std::string s) : doc(d), source(std::move(s)) {}
+  void section(const char* n) override {
+    cur = n;
+    sec = doc.find(cur);
+    if (sec && !sec->isObject()) throw InputError(source + ": '" + cur + "' must be an object");
+  }
+  const json::Value* get(const char* n) {
+    if (!sec) return nullptr;
+    seen.push_back(cur + "." + n);
+    return sec->find(n);
+  }
+  [[noreturn]] void bad(const char* n, const char* what) {
+    throw InputError(source + ": " + cur + "." + n + " must be " + what);
+  }
+  void field(const char* n, double& v, const char*) override {
+    if (const auto* x = get(n)) {
+      if (!x->isNumber()) bad(n, "a number");
+      v = x->asNumber();
+    }
+  }
+  void field(const char* n, int& v, const char*) override {
+    if (const auto* x = get(n)) {
+      if (!x->isNumber() || x->asNumber() != static_cast<double>(static_cast<int>(x->asNumber()))) bad(n, "an integer");
+      v = static_cast<int>(x->asNumber());
+    }
+  }
+  void field(const char* n, bool& v, const char*) override {
+    if (const auto* x = get(n)) {
+      if (!x->isBool()) bad(n, "true or false");
+      v = x->asBool();
+    }
+  }
+  void field(const char* n, std::size_t& v, const char*) override {
+    if (const auto* x = get(n)) {
+      if (!x->isNumber() || x->asNumber() < 0 || x->asNumber() != static_cast<double>(static_cast<long long>(x->asNumber())))
+        bad(n, "a non-negative integer");
+      v = static_cast<std::size_t>(x->asNumber());
+    }
+  }
+  using Visitor::field;
+};
+
+struct Describer : Visitor {
+  std::ostringstream out;
+  std::string cur;
+  void section(const char* n) override { cur = n; }
+  template <typename T>
+  void row(const char* n, const T& v, const char* help) {
+    std::ostringstream key, val;
+    key << cur << '.' << n;
+    val << v;
+    out << std::left << std::setw(38) << key.str() << ' ' << std::setw(10) << val.str() << ' ' << help << '\n';
+  }
+  void field(const char* n, double& v, const char* h) override { row(n, v, h); }
+  void field(const char* n, int& v, const char* h) override { row(n, v, h); }
+  void field(const char* n, bool& v, const char* h) override { row(n, v ? "true" : "false", h); }
+  void field(const char* n, std::size_t& v, const char* h) override { row(n, v, h); }
+  using Visitor::field;
+};
+
+}  // namespace
+
+json::Value configToJson(const MapperConfig& config) {
+  MapperConfig c = config;
+  Writer w;
+  visitAll(w, c);
+  return w.doc;
+}
+
+void applyConfigJson(MapperConfig& config, const json::Value& doc, const std::string& source) {
+  if (!doc.isObject()) throw InputError(source + ": the configuration must be a JSON object");
+  Reader r(doc, source);
+  visitAll(r, config);
+  // Unknown keys are mistakes (typos would otherwise be ignored silently).
+  const json::Value known = configToJson(config);
+  for (const auto& [sec, fields] : doc.asObject()) {
+    const json::Value* ks = known.find(sec);
+    if (!ks) throw InputError(source + ": unknown section '" + sec + "'");
+    if (!fields.isObject()) throw InputError(source + ": '" + sec + "' must be an object");
+    for (const auto& [name, value] : fields.asObject()) {
+      if (!ks->find(name)) throw InputError(source + ": unknown parameter '" + sec + "." + name + "'");
+    }
+  }
+}
+
+void loadConfigFile(MapperConfig& config, const std::filesystem::path& file) {
+  applyConfigJson(config, json::parseFile(file), file.string());
+}
+
+std::string describeConfig(const MapperConfig& config) {
+  MapperConfig c = config;
+  Describer d;
+  visitAll(d, c);
+  return d.out.str();
+}
+
+}  // namespace instamap::pipeline

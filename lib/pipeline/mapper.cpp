@@ -1,0 +1,75 @@
+#include "instamap/pipeline/mapper.hpp"
+
+#include <chrono>
+
+#include "instamap/core/se3.hpp"
+
+namespace instamap::pipeline {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double ms(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double, std::milli>(b - a).count(); }
+
+double coverage(const map::RenderedModel& m) {
+  return static_cast<double>(cv::countNonZero(m.levels[0].depth > 0)) / static_cast<double>(m.levels[0].depth.total());
+}
+
+}  // namespace
+
+Mapper::Mapper(const MapperConfig& config, const CameraModel& camera, int width, int height,
+               std::unique_ptr<tracking::RgbWeightProvider> rgb_weight)
+    : config_(config),
+      preprocessor_(config.preprocess, camera.K, camera.depth_units_per_metre),
+      map_(config.map),
+      renderer_(config.render, camera.K, width, height),
+      tracker_(config.tracker),
+      fusion_(config.fusion),
+      rgb_weight_(std::move(rgb_weight)) {}
+
+FrameResult Mapper::process(const cv::Mat& rgb, const cv::Mat& depth, std::optional<double> predicted_weight) {
+  FrameResult r;
+  r.index = frame_;
+  const auto t0 = Clock::now();
+  const preprocess::FramePyramid frame = preprocessor_.process(rgb, depth);
+  const auto t1 = Clock::now();
+  r.times.preprocess = ms(t0, t1);
+
+  if (frame_ > 0) {
+    // Model prediction at the last pose (stable, active surfels).
+    map::RenderedModel model = renderer_.render(map_, pose_, map::SurfelFilter::StableActive, frame_, true);
+    if (coverage(model) < config_.pipeline.min_stable_coverage) {
+      model = renderer_.render(map_, pose_, map::SurfelFilter::Active, frame_, true);
+      r.predicted_from_unstable = true;
+    }
+    const auto t2 = Clock::now();
+    r.times.predict = ms(t1, t2);
+    tracking::WeightContext ctx;
+    ctx.frame_index = static_cast<std::size_t>(frame_);
+    ctx.rgb = &rgb;
+    ctx.predicted_weight = predicted_weight;
+    r.w_rgb = rgb_weight_->weight(ctx);
+    const Pose guess = config_.pipeline.constant_velocity ? orthonormalized(pose_ * motion_) : pose_;
+    r.track = tracker_.track(frame, model, guess, r.w_rgb);
+    r.lost = r.track.lost;
+    r.lost_reason = r.track.reason;
+    const auto t3 = Clock::now();
+    r.times.track = ms(t2, t3);
+    const Pose next = r.track.pose;
+    if (!r.lost) motion_ = orthonormalized(pose_.inverse() * next);
+    pose_ = orthonormalized(next);
+  }
+  r.pose = pose_;
+  const auto t4 = Clock::now();
+  if (!r.lost) {
+    // A lost frame is not fused: a wrong pose would corrupt the map.
+    const map::RenderedModel index = renderer_.renderPoints(map_, pose_, map::SurfelFilter::Active, frame_);
+    r.fusion = fusion_.fuse(map_, frame, index, pose_, frame_);
+  }
+  const auto t5 = Clock::now();
+  r.times.fuse = ms(t4, t5);
+  r.times.total = ms(t0, t5);
+  ++frame_;
+  return r;
+}
+
+}  // namespace instamap::pipeline

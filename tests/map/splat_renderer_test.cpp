@@ -1,0 +1,88 @@
+#include <gtest/gtest.h>
+
+#include "instamap/map/splat_renderer.hpp"
+
+using namespace instamap;
+using namespace instamap::map;
+
+namespace {
+
+const Intrinsics kK{100, 100, 49.5, 39.5};
+
+Surfel facing(float x, float y, float z, float r, int instance = 0) {
+  Surfel s;
+  s.position = {x, y, z};
+  s.normal = {0, 0, -1};
+  s.radius = r;
+  s.confidence = 20.0f;
+  s.colour = {200, 100, 50};
+  s.instance = instance;
+  return s;
+}
+
+}  // namespace
+
+TEST(SplatRenderer, RayDiscDepth) {
+  const Eigen::Vector3f c(0, 0, 2), n(0, 0, -1);
+  EXPECT_FLOAT_EQ(rayDiscDepth(0.0f, 0.0f, c, n, 0.1f), 2.0f);
+  EXPECT_LT(rayDiscDepth(0.1f, 0.0f, c, n, 0.1f), 0.0f);  // hits the plane 0.2 m from the centre
+  EXPECT_LT(rayDiscDepth(0.0f, 0.0f, c, -n, 0.1f), 0.0f);  // back-facing
+  const Eigen::Vector3f tilted = Eigen::Vector3f(0.5f, 0, -1).normalized();
+  // Plane z = 2 + 0.5 x meets the ray t (0.02, 0, 1) at t = 2 / (1 - 0.5 * 0.02).
+  EXPECT_NEAR(rayDiscDepth(0.02f, 0.0f, c, tilted, 0.5f), 2.0f / (1.0f - 0.5f * 0.02f), 1e-5f);
+}
+
+TEST(SplatRenderer, DiscCoversItsProjectedArea) {
+  SurfelMap m;
+  m.add(facing(0, 0, 2, 0.1f, 4));  // projects to a disc of radius 5 px
+  SplatRenderer r(RenderConfig{}, kK, 100, 80);
+  const RenderedModel out = r.render(m, Pose::Identity(), SurfelFilter::All, 0, true);
+  const int covered = cv::countNonZero(out.index >= 0);
+  EXPECT_NEAR(covered, M_PI * 25, 12);
+  EXPECT_EQ(out.instance.at<int>(40, 50), 4);
+  EXPECT_FLOAT_EQ(out.levels[0].depth.at<float>(40, 50), 2.0f);
+  const cv::Vec3f v = out.levels[0].vertex.at<cv::Vec3f>(40, 50);
+  EXPECT_NEAR(v[2], 2.0f, 1e-6f);
+  EXPECT_EQ(out.colour.at<cv::Vec3b>(40, 50), cv::Vec3b(50, 100, 200));  // BGR
+  EXPECT_EQ(out.levels[2].vertex.cols, 25);
+}
+
+TEST(SplatRenderer, ZBufferKeepsTheNearestAndRespectsFilters) {
+  SurfelMap m;
+  const auto far = m.add(facing(0, 0, 3, 0.3f));
+  const auto near = m.add(facing(0, 0, 2, 0.05f));
+  m.confidence[static_cast<std::size_t>(near)] = 1.0f;  // unstable
+  SplatRenderer r(RenderConfig{}, kK, 100, 80);
+  auto out = r.render(m, Pose::Identity(), SurfelFilter::Active, 0, false);
+  EXPECT_EQ(out.index.at<int>(40, 50), near);
+  out = r.render(m, Pose::Identity(), SurfelFilter::StableActive, 0, false);
+  EXPECT_EQ(out.index.at<int>(40, 50), far);
+  m.last_update[static_cast<std::size_t>(far)] = -500;  // inactive now
+  out = r.render(m, Pose::Identity(), SurfelFilter::StableActive, 0, false);
+  EXPECT_EQ(out.index.at<int>(40, 50), -1);
+}
+
+TEST(SplatRenderer, CullsWhatTheCameraCannotSee) {
+  SurfelMap m;
+  m.add(facing(0, 0, -2, 0.1f));   // behind the camera
+  m.add(facing(50, 0, 2, 0.1f));   // far to the side
+  SplatRenderer r(RenderConfig{}, kK, 100, 80);
+  const auto out = r.render(m, Pose::Identity(), SurfelFilter::All, 0, false);
+  EXPECT_EQ(cv::countNonZero(out.index >= 0), 0);
+  EXPECT_EQ(out.surfels_considered, 0u);
+}
+
+TEST(SplatRenderer, PointIndexMapAndDeterminism) {
+  SurfelMap m;
+  for (int i = 0; i < 2000; ++i) m.add(facing(0.001f * static_cast<float>(i % 50) - 0.02f, 0.001f * static_cast<float>(i / 50) - 0.02f, 1.0f + 0.0001f * static_cast<float>(i), 0.002f));
+  SplatRenderer r(RenderConfig{}, kK, 100, 80);
+  const auto a = r.renderPoints(m, Pose::Identity(), SurfelFilter::All, 0);
+  const auto b = r.renderPoints(m, Pose::Identity(), SurfelFilter::All, 0);
+  EXPECT_EQ(cv::norm(a.index, b.index, cv::NORM_INF), 0.0);
+  // Each occupied pixel holds the nearest surfel projecting there.
+  const int i0 = a.index.at<int>(40, 50);
+  ASSERT_GE(i0, 0);
+  const Eigen::Vector2d uv = kK.project(m.position[static_cast<std::size_t>(i0)].cast<double>());
+  EXPECT_EQ(std::lround(uv.x()), 50);
+  EXPECT_EQ(std::lround(uv.y()), 40);
+}

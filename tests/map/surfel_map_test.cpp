@@ -1,0 +1,88 @@
+#include <gtest/gtest.h>
+
+#include <algorithm>
+
+#include "instamap/map/surfel_map.hpp"
+
+using namespace instamap::map;
+
+namespace {
+Surfel at(float x, float y, float z, float conf = 1.0f, int t = 0) {
+  Surfel s;
+  s.position = {x, y, z};
+  s.confidence = conf;
+  s.radius = 0.01f;
+  s.init_time = s.last_update = t;
+  return s;
+}
+}  // namespace
+
+TEST(SurfelMap, AddRemoveReusesSlots) {
+  SurfelMap m;
+  const auto a = m.add(at(0, 0, 1)), b = m.add(at(1, 0, 1));
+  EXPECT_EQ(m.size(), 2u);
+  m.remove(static_cast<std::size_t>(a));
+  EXPECT_EQ(m.size(), 1u);
+  const auto c = m.add(at(2, 0, 1));
+  EXPECT_EQ(c, a);  // the free slot is reused
+  EXPECT_EQ(m.slots(), 2u);
+  EXPECT_FLOAT_EQ(m.get(static_cast<std::size_t>(c)).position.x(), 2.0f);
+  EXPECT_TRUE(m.alive[static_cast<std::size_t>(b)]);
+}
+
+TEST(SurfelMap, CapacityIsReportedNotACrash) {
+  MapConfig c;
+  c.capacity = 2;
+  SurfelMap m(c);
+  EXPECT_GE(m.add(at(0, 0, 0)), 0);
+  EXPECT_GE(m.add(at(0, 0, 0)), 0);
+  EXPECT_EQ(m.add(at(0, 0, 0)), -1);
+  EXPECT_EQ(m.droppedForCapacity(), 1u);
+}
+
+TEST(SurfelMap, SpatialIndexFollowsMovesAndRemovals) {
+  SurfelMap m;  // 0.4 m cells
+  const auto a = static_cast<std::size_t>(m.add(at(0.1f, 0.1f, 0.1f)));
+  const auto b = static_cast<std::size_t>(m.add(at(5.0f, 5.0f, 5.0f)));
+  std::vector<std::uint32_t> got;
+  m.collectInBox({-1, -1, -1}, {1, 1, 1}, got);
+  EXPECT_EQ(got, std::vector<std::uint32_t>{static_cast<std::uint32_t>(a)});
+  m.position[b] = {0.5f, 0.5f, 0.5f};
+  m.moved(b);
+  got.clear();
+  m.collectInBox({-1, -1, -1}, {1, 1, 1}, got);
+  std::sort(got.begin(), got.end());
+  EXPECT_EQ(got.size(), 2u);
+  m.remove(a);
+  got.clear();
+  m.collectInBox({-1, -1, -1}, {1, 1, 1}, got);
+  EXPECT_EQ(got, std::vector<std::uint32_t>{static_cast<std::uint32_t>(b)});
+  EXPECT_EQ(cellCoords(cellKey({-3, 7, -1000})), Eigen::Vector3i(-3, 7, -1000));
+}
+
+TEST(SurfelMap, StaleUnstableSurfelsGoAfterTheTimeout) {
+  SurfelMap m;  // timeout 20, stable above 10
+  const auto u = static_cast<std::size_t>(m.add(at(0, 0, 0, 1.0f, 0)));
+  const auto s = static_cast<std::size_t>(m.add(at(0, 0, 0, 11.0f, 0)));
+  const auto refreshed = static_cast<std::size_t>(m.add(at(0, 0, 0, 1.0f, 0)));
+  m.last_update[refreshed] = 15;
+  EXPECT_EQ(m.removeStaleUnstable(19), 0u);
+  EXPECT_EQ(m.removeStaleUnstable(20), 1u);
+  EXPECT_FALSE(m.alive[u]);
+  EXPECT_TRUE(m.alive[s]);  // stable surfels stay
+  EXPECT_TRUE(m.alive[refreshed]);
+  EXPECT_EQ(m.removeStaleUnstable(34), 0u);
+  EXPECT_EQ(m.removeStaleUnstable(35), 1u);
+  EXPECT_FALSE(m.alive[refreshed]);
+}
+
+TEST(SurfelMap, ObjectSurfelsAreAlwaysActive) {
+  SurfelMap m;  // active window 200
+  const auto bg = static_cast<std::size_t>(m.add(at(0, 0, 0, 20.0f, 0)));
+  const auto obj = static_cast<std::size_t>(m.add(at(0, 0, 0, 20.0f, 0)));
+  m.instance[obj] = 3;
+  EXPECT_TRUE(m.isActive(bg, 200));
+  EXPECT_FALSE(m.isActive(bg, 201));
+  EXPECT_TRUE(m.isActive(obj, 100000));
+  EXPECT_TRUE(m.isStable(bg));
+}
