@@ -25,6 +25,11 @@ instamap_test(test_preprocess LABELS unit SOURCES preprocess/preprocess_test.cpp
 instamap_test(test_map LABELS unit SOURCES map/surfel_map_test.cpp map/splat_renderer_test.cpp map/surfel_fusion_test.cpp)
 instamap_test(test_tracking LABELS unit SOURCES tracking/residuals_test.cpp tracking/joint_tracker_test.cpp)
 instamap_test(test_pipeline LABELS unit SOURCES pipeline/mapper_test.cpp)
+# Interoperability with PCL (its headers compile slowly: one small binary).
+instamap_test(test_pcl_interop LABELS unit SOURCES io/pcl_ply_test.cpp)
+target_include_directories(test_pcl_interop SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+target_compile_definitions(test_pcl_interop PRIVATE ${PCL_DEFINITIONS})
+target_link_libraries(test_pcl_interop PRIVATE ${PCL_LIBRARIES})
 # Tests on ../shared/data: they fail (not skip) when the folder is missing.
 instamap_test(test_realdata LABELS realdata SOURCES eval/realdata_test.cpp)
 

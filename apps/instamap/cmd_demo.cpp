@@ -1,32 +1,49 @@
+#include <cstdio>
 #include <iostream>
 
 #include "args.hpp"
 #include "commands.hpp"
-#include "instamap/io/sequence.hpp"
+#include "instamap/eval/trajectory_metrics.hpp"
+#include "instamap/eval/trajectory_plot.hpp"
+#include "instamap/io/trajectory_io.hpp"
 #include "instamap/synth/sequence_writer.hpp"
+#include "instamap/util/json.hpp"
 
 namespace instamap::cli {
 
 int cmdDemo(const ArgList& argv) {
   std::string work = "instamap-demo";
   int frames = 300;
-  Args a("demo", "Synthesise the built-in scene into a work folder and summarise it.\n"
-                 "(Mapping and evaluation of the result join this command with 'instamap run'.)");
+  Args a("demo", "The main job on the built-in scene: synthesise it (kinect noise), map it with\n"
+                 "'instamap run', evaluate the trajectory against the ground truth, print a summary\n"
+                 "and write the trajectory plot.");
   a.option("--work", "DIR", "work folder", &work).option("--frames", "N", "number of frames", &frames);
   if (!a.parse(argv)) return 0;
+  if (frames < 3) throw UsageError("--frames: at least 3 are needed to evaluate a trajectory");
+  const std::filesystem::path dir(work), seq = dir / "synthetic", out = dir / "run";
   synth::SynthConfig cfg;
   cfg.frames = frames;
-  const auto s = synth::writeSyntheticSequence(std::filesystem::path(work) / "synthetic", cfg);
-  const auto seq = io::Sequence::open(s.dir);
-  const auto first = seq.load(0);
-  std::cout << "instamap demo\n"
-            << "  sequence   " << seq.dir().string() << " (" << seq.size() << " frames, " << first.rgb.cols << "x"
-            << first.rgb.rows << ", " << seq.listSource() << ")\n"
-            << "  camera     fx " << seq.camera().K.fx << " fy " << seq.camera().K.fy << " cx " << seq.camera().K.cx
-            << " cy " << seq.camera().K.cy << ", " << seq.camera().depth_units_per_metre << " units/m ("
-            << seq.camera().source << ")\n"
-            << "  objects    " << s.objects << " ground-truth instances, " << s.detections << " simulated detections\n"
-            << "  synthesis  " << s.seconds << " s\n";
+  std::cout << "1/3 synthesising " << frames << " frames into " << seq.string() << '\n';
+  const auto s = synth::writeSyntheticSequence(seq, cfg);
+  std::cout << "2/3 mapping\n";
+  const int rc = cmdRun({seq.string(), "--out", out.string()});
+  if (rc != 0) return rc;
+  std::cout << "3/3 evaluating\n";
+  const auto ate = eval::computeAte(io::readTrajectory(seq / "groundtruth.txt"), io::readTrajectory(out / "trajectory.txt"));
+  eval::plotAte(ate, out / "trajectory.png", "instamap demo");
+  const auto report = json::parseFile(out / "report.json");
+  const auto& t = report.at("time_per_frame_ms");
+  const double total_med = t.at("total").at("median").asNumber();
+  std::printf("\n  %-28s %s\n", "sequence", seq.string().c_str());
+  std::printf("  %-28s %d (synthesised in %.1f s)\n", "frames", s.frames, s.seconds);
+  std::printf("  %-28s %.4f m (%zu pairs), max %.4f m\n", "ATE RMSE", ate.rmse, ate.pairs, ate.max);
+  std::printf("  %-28s %.0f\n", "frames lost", report.at("frames_lost").asNumber());
+  std::printf("  %-28s %.0f (stable %.0f)\n", "surfels", report.at("surfels").at("total").asNumber(),
+              report.at("surfels").at("stable").asNumber());
+  std::printf("  %-28s %.1f ms (%.1f fps)\n", "median time per frame", total_med, 1000.0 / total_med);
+  std::printf("  %-28s %.1f ms\n", "median tracking + fusion", t.at("track_plus_fuse").at("median").asNumber());
+  std::printf("  %-28s %s\n", "outputs", out.string().c_str());
+  std::printf("  %-28s %s\n", "trajectory plot", (out / "trajectory.png").string().c_str());
   return 0;
 }
 

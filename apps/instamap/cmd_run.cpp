@@ -44,7 +44,7 @@ int cmdRun(const ArgList& argv) {
   int frames = 0, threads = 0;
   bool quiet = false, print_config = false, describe = false;
   Args a("run", "Track and map an RGB-D sequence (TUM layout): writes trajectory.txt (flushed per frame),\n"
-                "map.ply and report.json into --out.");
+                "map.ply, report.json and frame_times.csv into --out.");
   a.positional("SEQUENCE", "sequence folder", &seq_dir, false)
       .option("--out", "DIR", "output folder (created)", &out)
       .option("--intrinsics", "fx,fy,cx,cy", "camera intrinsics (overrides camera.txt)", &intrinsics)
@@ -126,6 +126,7 @@ int cmdRun(const ArgList& argv) {
   json::Value rep = report.toJson(mapper, interrupted);
   rep.set("sequence", seq.dir().string());
   json::writeFile(out_dir / "report.json", rep);
+  report.writeFrameTimes(out_dir / "frame_times.csv");
   if (!quiet) {
     std::printf("frames %zu (lost %zu), surfels %zu, median track+fuse %.1f ms, %.1f fps overall\n", report.frames(),
                 report.lost(), written, report.medianTrackFuseMs(),

@@ -16,7 +16,7 @@ struct Command {
 };
 
 const Command kCommands[] = {
-    {"demo", "synthesise the built-in scene and summarise it", instamap::cli::cmdDemo},
+    {"demo", "synthesise the built-in scene, map it and evaluate the result", instamap::cli::cmdDemo},
     {"run", "track and map an RGB-D sequence", instamap::cli::cmdRun},
     {"synth", "render a synthetic RGB-D sequence with ground truth and predictions", instamap::cli::cmdSynth},
     {"eval", "evaluate results: 'eval ate', 'eval rpe'", instamap::cli::cmdEval},

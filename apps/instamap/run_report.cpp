@@ -1,9 +1,11 @@
 #include "run_report.hpp"
 
 #include <algorithm>
+#include <fstream>
 
 #include <sys/resource.h>
 
+#include "instamap/core/error.hpp"
 #include "instamap/eval/trajectory_metrics.hpp"
 
 namespace instamap::cli {
@@ -39,6 +41,18 @@ double RunReport::totalSeconds() const {
   double s = 0;
   for (const auto& t : times_) s += t.total;
   return s / 1000.0;
+}
+
+void RunReport::writeFrameTimes(const std::filesystem::path& csv) const {
+  std::ofstream out(csv, std::ios::trunc);
+  if (!out) throw InputError(csv, "cannot open for writing");
+  out << "frame,preprocess_ms,predict_ms,track_ms,fuse_ms,semantics_ms,total_ms\n";
+  for (std::size_t i = 0; i < times_.size(); ++i) {
+    const auto& t = times_[i];
+    out << i << ',' << t.preprocess << ',' << t.predict << ',' << t.track << ',' << t.fuse << ',' << t.semantics << ','
+        << t.total << '\n';
+  }
+  if (!out) throw InputError(csv, "write failed");
 }
 
 json::Value RunReport::toJson(const pipeline::Mapper& mapper, bool interrupted) const {

@@ -19,6 +19,8 @@ public:
   std::size_t lost() const { return lost_.size(); }
   double medianTrackFuseMs() const;
   double totalSeconds() const;
+  /// One line per frame: index and stage times in ms.
+  void writeFrameTimes(const std::filesystem::path& csv) const;
 
 private:
   std::vector<pipeline::StageTimes> times_;

@@ -48,7 +48,21 @@ cli_test(ate_bad_line EXIT 1 STDERR "rgb.txt:4: expected 8 columns" FIXTURES syn
          CMD eval ate ${W}/seq/groundtruth.txt ${W}/seq/rgb.txt)
 cli_test(ate_time_mismatch EXIT 1 STDERR "at least 3 are needed" FIXTURES synth
          CMD eval ate ${W}/seq/groundtruth.txt ${W}/seq/groundtruth.txt --offset 100)
-cli_test(demo_small EXIT 0 STDOUT "instamap demo.*5 frames" CMD demo --work ${W}/demo --frames 5)
+cli_test(demo_small EXIT 0 STDOUT "ATE RMSE +0\\.0[0-9]+ m \\(12 pairs\\)" CMD demo --work ${W}/demo --frames 12)
+cli_test(help_run EXIT 0 STDOUT "usage: instamap run" CMD run --help)
+cli_test(run_print_config EXIT 0 STDOUT "\"tracker\": \\{" CMD run --print-config)
+cli_test(run_describe_config EXIT 0 STDOUT "tracker.icp_max_distance" CMD run --describe-config)
+cli_test(run_small EXIT 0 STDOUT "frames 5 \\(lost 0\\)" FIXTURES synth SETUP ran
+         CMD run ${W}/seq --out ${W}/run --threads 2)
+cli_test(run_ate EXIT 0 STDOUT "ATE RMSE: 0\\.00[0-9]+ m \\(5 pairs\\)" FIXTURES ran
+         CMD eval ate ${W}/seq/groundtruth.txt ${W}/run/trajectory.txt)
+cli_test(run_missing_sequence EXIT 1 STDERR "nowhere: sequence folder not found" CMD run ${W}/nowhere --out ${W}/x)
+cli_test(run_no_out EXIT 2 STDERR "missing --out" FIXTURES synth CMD run ${W}/seq)
+cli_test(run_bad_intrinsics EXIT 1 STDERR "--intrinsics: bad intrinsics" FIXTURES synth
+         CMD run ${W}/seq --out ${W}/x --intrinsics 0,1,2,3)
+cli_test(run_bad_weight EXIT 2 STDERR "--rgb-weight: expected const:VALUE or predictions" FIXTURES synth
+         CMD run ${W}/seq --out ${W}/x --rgb-weight learned)
+cli_test(run_bad_config EXIT 1 STDERR "nothere.json: file not found" CMD run --print-config --config ${W}/nothere.json)
 
 set(D ${INSTAMAP_DATA_DIR}/tum_groundtruth_only)
 cli_test(ate_tum_reference EXIT 0 LABELS realdata STDOUT "ATE RMSE: 0.013473 m \\(786 pairs\\)"

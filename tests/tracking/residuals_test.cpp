@@ -86,3 +86,18 @@ TEST(Residuals, HuberWeight) {
   EXPECT_DOUBLE_EQ(huberWeight(0.5, 1.0), 1.0);
   EXPECT_DOUBLE_EQ(huberWeight(-4.0, 1.0), 0.25);
 }
+
+#include "instamap/tracking/rgb_weight.hpp"
+
+TEST(RgbWeight, ConstantAndPredicted) {
+  tracking::ConstantRgbWeight c(0.02);
+  tracking::WeightContext ctx;
+  EXPECT_DOUBLE_EQ(c.weight(ctx), 0.02);
+  ctx.predicted_weight = 0.9;
+  EXPECT_DOUBLE_EQ(c.weight(ctx), 0.02);  // ignores predictions
+  tracking::PredictedRgbWeight p(0.01, 0.005);
+  EXPECT_DOUBLE_EQ(p.weight(ctx), 0.009);  // p * w_max
+  ctx.predicted_weight.reset();
+  EXPECT_DOUBLE_EQ(p.weight(ctx), 0.005);  // no weight for this frame: fallback
+  EXPECT_EQ(c.describe(), "const:0.02");
+}

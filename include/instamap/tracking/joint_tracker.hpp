@@ -22,7 +22,7 @@ struct TrackerConfig {
   double min_inlier_fraction = 0.03; ///< of level-0 pixels, else the frame is lost
   double max_translation = 0.25;     ///< metres per frame, else lost
   double max_rotation_deg = 20.0;    ///< degrees per frame, else lost
-  double convergence = 1e-6;         ///< |xi| below which a level stops early
+  double convergence = 1e-4;         ///< |xi| below which a level stops early (0.1 mm / 0.006 deg)
 };
 
 struct TrackResult {
