@@ -51,17 +51,29 @@ SplatRenderer::SplatRenderer(const RenderConfig& config, const Intrinsics& K, in
       zbuffer_(std::make_unique<std::atomic<std::uint64_t>[]>(static_cast<std::size_t>(width) * height)) {}
 
 void SplatRenderer::cull(const SurfelMap& map, const Pose& T_wc, RenderedModel& out) const {
-  const int W = width_, H = height_;
-  // Frustum culling: the box around the camera centre and the far corners.
-  const Eigen::Vector3d t = T_wc.translation();
-  Eigen::Vector3d lo = t, hi = t;
-  for (const auto& [u, v] : {std::pair<double, double>{0, 0}, {W - 1.0, 0}, {0, H - 1.0}, {W - 1.0, H - 1.0}}) {
-    const Eigen::Vector3d c = T_wc * K_.backproject(u, v, config_.far);
-    lo = lo.cwiseMin(c);
-    hi = hi.cwiseMax(c);
+  // The frustum as five planes (near and four sides, inward normals) plus the
+  // far plane, in world coordinates; cells are tested by their bounding sphere.
+  const double W = width_, H = height_;
+  const Eigen::Vector3d c = T_wc.translation();
+  const Eigen::Matrix3d R = T_wc.linear();
+  const Eigen::Vector3d corners[4] = {R * K_.backproject(-0.5, -0.5, 1.0), R * K_.backproject(W - 0.5, -0.5, 1.0),
+                                      R * K_.backproject(W - 0.5, H - 0.5, 1.0), R * K_.backproject(-0.5, H - 0.5, 1.0)};
+  const Eigen::Vector3d forward = R.col(2);
+  std::vector<Eigen::Vector4f> planes;
+  auto add = [&](const Eigen::Vector3d& n, const Eigen::Vector3d& through) {
+    const Eigen::Vector3d nn = n.normalized();
+    planes.emplace_back(static_cast<float>(nn.x()), static_cast<float>(nn.y()), static_cast<float>(nn.z()),
+                        static_cast<float>(-nn.dot(through)));
+  };
+  add(forward, c + forward * config_.near);
+  add(-forward, c + forward * config_.far);
+  for (int i = 0; i < 4; ++i) {
+    Eigen::Vector3d n = corners[i].cross(corners[(i + 1) % 4]);
+    if (n.dot(forward) < 0) n = -n;  // inward
+    add(n, c);
   }
   candidates_.clear();
-  map.collectInBox(lo.cast<float>(), hi.cast<float>(), candidates_);
+  map.collectInPlanes(planes, candidates_);
   out.surfels_considered = candidates_.size();
 }
 

@@ -144,6 +144,22 @@ void SurfelMap::collectInBox(const Eigen::Vector3f& lo, const Eigen::Vector3f& h
       }
 }
 
+void SurfelMap::collectInPlanes(const std::vector<Eigen::Vector4f>& planes, std::vector<std::uint32_t>& out) const {
+  const float cs = static_cast<float>(config_.cell_size);
+  const float cell_radius = 0.8660254f * cs;  // half the cell's diagonal
+  for (const auto& [key, list] : cells_) {
+    const Eigen::Vector3f centre = (cellCoords(key).cast<float>().array() + 0.5f).matrix() * cs;
+    bool inside = true;
+    for (const auto& pl : planes) {
+      if (pl.head<3>().dot(centre) + pl.w() < -cell_radius) {
+        inside = false;
+        break;
+      }
+    }
+    if (inside) out.insert(out.end(), list.begin(), list.end());
+  }
+}
+
 std::size_t SurfelMap::removeStaleUnstable(int now) {
   std::size_t removed = 0;
   while (!unstable_queue_.empty() && unstable_queue_.top().first <= now) {

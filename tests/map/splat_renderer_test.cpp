@@ -86,3 +86,21 @@ TEST(SplatRenderer, PointIndexMapAndDeterminism) {
   EXPECT_EQ(std::lround(uv.x()), 50);
   EXPECT_EQ(std::lround(uv.y()), 40);
 }
+
+TEST(SplatRenderer, FrustumCullingKeepsOnlyCellsInView) {
+  MapConfig c;
+  c.cell_size = 0.2;
+  SurfelMap m(c);
+  m.add(facing(0, 0, 2, 0.01f));     // in view
+  m.add(facing(0, 0, -2, 0.01f));    // behind
+  m.add(facing(3, 0, 2, 0.01f));     // beside (half field of view ~27 degrees)
+  m.add(facing(0, 0, 9, 0.01f));     // beyond the far plane (4 m)
+  m.add(facing(0.5f, 0.3f, 1.5f, 0.01f));  // in view, off-centre
+  SplatRenderer r(RenderConfig{}, kK, 100, 80);
+  const auto out = r.render(m, Pose::Identity(), SurfelFilter::All, 0, false);
+  EXPECT_EQ(out.surfels_considered, 2u);
+  // Moving the camera brings the side surfel in and drops the others.
+  Pose T = Pose::Identity();
+  T.translation() = Eigen::Vector3d(3, 0, 0);
+  EXPECT_EQ(r.render(m, T, SurfelFilter::All, 0, false).surfels_considered, 1u);
+}

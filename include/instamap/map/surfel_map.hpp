@@ -77,6 +77,9 @@ public:
 
   /// Surfel indices whose cells overlap the axis-aligned box [lo, hi].
   void collectInBox(const Eigen::Vector3f& lo, const Eigen::Vector3f& hi, std::vector<std::uint32_t>& out) const;
+  /// Surfel indices whose cells may intersect the convex region where every
+  /// plane (n, d) has n . x + d >= 0 (cells tested by their bounding sphere).
+  void collectInPlanes(const std::vector<Eigen::Vector4f>& planes, std::vector<std::uint32_t>& out) const;
   /// Cells and their members (read-only).
   const std::unordered_map<CellKey, std::vector<std::uint32_t>>& cells() const { return cells_; }
 
