@@ -11,11 +11,15 @@
 namespace instamap::eval {
 namespace {
 
-/// The TUM tools read trajectories into a dict keyed by timestamp.
-std::map<double, Pose> asDict(const Trajectory& t) {
+/// The TUM tools read trajectories into a dict keyed by timestamp: sorted
+/// stamps, the last pose of a repeated stamp.
+void asDict(const Trajectory& t, std::vector<double>& stamps, std::vector<Pose>& poses) {
   std::map<double, Pose> d;
   for (const auto& sp : t) d[sp.timestamp] = sp.pose;
-  return d;
+  for (const auto& [stamp, pose] : d) {
+    stamps.push_back(stamp);
+    poses.push_back(pose);
+  }
 }
 
 /// evaluate_rpe.py's find_closest_index, including its tie behaviour.
@@ -77,17 +81,10 @@ Pose hornAlign(const Eigen::Matrix3Xd& model, const Eigen::Matrix3Xd& data) {
 }
 
 AteResult computeAte(const Trajectory& gt_in, const Trajectory& est_in, const AteOptions& o) {
-  const auto gt = asDict(gt_in), est = asDict(est_in);
   std::vector<double> tg, te;
   std::vector<Pose> pg, pe;
-  for (const auto& [t, p] : gt) {
-    tg.push_back(t);
-    pg.push_back(p);
-  }
-  for (const auto& [t, p] : est) {
-    te.push_back(t);
-    pe.push_back(p);
-  }
+  asDict(gt_in, tg, pg);
+  asDict(est_in, te, pe);
   const auto matches = io::associate(tg, te, o.max_dt, o.offset);
   if (matches.size() < 3) {
     throw std::invalid_argument("only " + std::to_string(matches.size()) +
@@ -122,19 +119,12 @@ AteResult computeAte(const Trajectory& gt_in, const Trajectory& est_in, const At
 }
 
 RpeResult computeRpe(const Trajectory& gt_in, const Trajectory& est_in, const RpeOptions& o) {
-  const auto gt = asDict(gt_in), est = asDict(est_in);
-  if (gt.size() < 2 || est.size() < 2) {
-    throw std::invalid_argument("RPE needs at least 2 poses in each trajectory");
-  }
   std::vector<double> sg, se;
   std::vector<Pose> pg, pe;
-  for (const auto& [t, p] : gt) {
-    sg.push_back(t);
-    pg.push_back(p);
-  }
-  for (const auto& [t, p] : est) {
-    se.push_back(t);
-    pe.push_back(p);
+  asDict(gt_in, sg, pg);
+  asDict(est_in, se, pe);
+  if (sg.size() < 2 || se.size() < 2) {
+    throw std::invalid_argument("RPE needs at least 2 poses in each trajectory");
   }
   // Overlap check of evaluate_rpe.py.
   std::vector<double> overlap;

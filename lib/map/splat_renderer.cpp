@@ -26,6 +26,15 @@ void atomicMin(std::atomic<std::uint64_t>& slot, std::uint64_t value) {
   }
 }
 
+bool passes(const SurfelMap& map, std::size_t i, SurfelFilter filter, int now) {
+  switch (filter) {
+    case SurfelFilter::StableActive: return map.isStable(i) && map.isActive(i, now);
+    case SurfelFilter::Active: return map.isActive(i, now);
+    case SurfelFilter::All: return true;
+  }
+  return true;
+}
+
 /// Level l from level l-1 by taking one pixel of each 2x2 block (model
 /// vertices are 3D points, so no interpolation is needed).
 ModelLevel subsample(const ModelLevel& src) {
@@ -91,8 +100,7 @@ RenderedModel SplatRenderer::renderPoints(const SurfelMap& map, const Pose& T_wc
 #pragma omp parallel for schedule(static)
   for (long k = 0; k < n_cand; ++k) {
     const std::uint32_t i = candidates_[static_cast<std::size_t>(k)];
-    if (filter == SurfelFilter::StableActive && !(map.isStable(i) && map.isActive(i, now))) continue;
-    if (filter == SurfelFilter::Active && !map.isActive(i, now)) continue;
+    if (!passes(map, i, filter, now)) continue;
     const Eigen::Vector3f pc = Rcw * map.position[i] + tcw;
     if (pc.z() < near || pc.z() > far) continue;
     if ((Rcw * map.normal[i]).dot(pc) >= 0.0f) continue;  // back-facing
@@ -142,8 +150,7 @@ RenderedModel SplatRenderer::render(const SurfelMap& map, const Pose& T_wc, Surf
 #pragma omp parallel for schedule(dynamic, 4096)
   for (long k = 0; k < n_cand; ++k) {
     const std::uint32_t i = candidates_[static_cast<std::size_t>(k)];
-    if (filter == SurfelFilter::StableActive && !(map.isStable(i) && map.isActive(i, now))) continue;
-    if (filter == SurfelFilter::Active && !map.isActive(i, now)) continue;
+    if (!passes(map, i, filter, now)) continue;
     const Eigen::Vector3f pc = Rcw * map.position[i] + tcw;
     if (pc.z() < near || pc.z() > far) continue;
     const Eigen::Vector3f nc = Rcw * map.normal[i];
