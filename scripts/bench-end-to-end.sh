@@ -3,8 +3,9 @@
 # machine: instamap on the synthetic scene, TUM fr1_desk (9 frames) and the
 # 600 7-Scenes frames, and Open3D's frame-to-frame RGB-D odometry (hybrid
 # term, defaults; Debian's python3-open3d, installed here if missing) on the
-# same 7-Scenes frames. Prints a Markdown table; raw outputs go to
-# build/bench-e2e/. Usage: scripts/bench-end-to-end.sh [DATA_DIR]
+# same 7-Scenes frames. Prints the Markdown table for docs/benchmarks.md and
+# writes it to build/bench-e2e/table.md, with the raw outputs beside it.
+# Usage: scripts/bench-end-to-end.sh [DATA_DIR]
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 data="${1:-$root/../shared/data}"
@@ -35,7 +36,7 @@ run 7scenes_icp "$data/7scenes_redkitchen_0000-0599" --rgb-weight const:0
   | tee "$out/open3d.txt"
 "$bin" eval ate "$data/7scenes_redkitchen_0000-0599/groundtruth.txt" "$out/open3d_7scenes.txt" --json "$out/open3d_ate.json" > /dev/null
 
-/usr/bin/python3 - "$out" <<'PY'
+/usr/bin/python3 - "$out" <<'PY' | tee "$out/table.md"
 import csv, json, statistics, sys
 out = sys.argv[1]
 def ate(name): return json.load(open(f"{out}/{name}/ate.json"))["rmse_m"]
