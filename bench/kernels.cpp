@@ -2,6 +2,9 @@
 // bilateral filter, pyramid, splatting, one Gauss-Newton iteration, fusion.
 // Run: build/release/bench/instamap_bench_kernels [--benchmark_filter=...]
 #include <benchmark/benchmark.h>
+#ifdef __GLIBC__
+#include <malloc.h>
+#endif
 
 #include "instamap/map/splat_renderer.hpp"
 #include "instamap/map/surfel_fusion.hpp"
@@ -106,4 +109,13 @@ BENCHMARK(BM_Fusion)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 
-BENCHMARK_MAIN();
+int main(int argc, char** argv) {
+#ifdef __GLIBC__
+  mallopt(M_MMAP_THRESHOLD, 256 << 20);  // as the instamap CLI does
+  mallopt(M_TRIM_THRESHOLD, 512 << 20);
+#endif
+  benchmark::Initialize(&argc, argv);
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

@@ -1,5 +1,8 @@
 // instamap: command-line front end. Commands are listed in one table.
 #include <exception>
+#ifdef __GLIBC__
+#include <malloc.h>
+#endif
 #include <iostream>
 #include <string>
 
@@ -33,6 +36,12 @@ void usage(std::ostream& os) {
 }  // namespace
 
 int main(int argc, char** argv) {
+#ifdef __GLIBC__
+  // Per-frame image buffers are megabytes: keep freed ones in the heap instead
+  // of returning them to the OS, so every frame does not page-fault them in again.
+  mallopt(M_MMAP_THRESHOLD, 256 << 20);
+  mallopt(M_TRIM_THRESHOLD, 512 << 20);
+#endif
   if (argc < 2) {
     usage(std::cerr);
     return 2;

@@ -104,9 +104,10 @@ RenderedModel SplatRenderer::renderPoints(const SurfelMap& map, const Pose& T_wc
     const Eigen::Vector3f pc = Rcw * map.position[i] + tcw;
     if (pc.z() < near || pc.z() > far) continue;
     if ((Rcw * map.normal[i]).dot(pc) >= 0.0f) continue;  // back-facing
-    const int u = static_cast<int>(std::lround(fx * pc.x() / pc.z() + cx));
-    const int v = static_cast<int>(std::lround(fy * pc.y() / pc.z() + cy));
-    if (u < 0 || v < 0 || u >= W || v >= H) continue;
+    const float xf = fx * pc.x() / pc.z() + cx, yf = fy * pc.y() / pc.z() + cy;
+    if (xf < -0.5f || yf < -0.5f) continue;
+    const int u = static_cast<int>(xf + 0.5f), v = static_cast<int>(yf + 0.5f);  // nearest pixel
+    if (u >= W || v >= H) continue;
     atomicMin(zbuffer_[static_cast<std::size_t>(v * W + u)], pack(pc.z(), i));
   }
   out.index.create(H, W, CV_32S);

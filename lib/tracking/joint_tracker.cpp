@@ -64,8 +64,10 @@ void JointTracker::buildSystem(const preprocess::Level& live, const map::ModelLe
       const Eigen::Vector3d pc = R_cw * p + t_cw;                               // in the model camera
       if (pc.z() <= 0.0) continue;
       const double x = K.fx * pc.x() / pc.z() + K.cx, y = K.fy * pc.y() / pc.z() + K.cy;
-      const int mu = static_cast<int>(std::lround(x)), mv = static_cast<int>(std::lround(y));
-      if (mu < 0 || mv < 0 || mu >= MW || mv >= MH) continue;
+      if (x < -0.5 || y < -0.5) continue;
+      // Nearest pixel; x + 0.5 >= 0 here, so truncation rounds (std::lround is a libm call).
+      const int mu = static_cast<int>(x + 0.5), mv = static_cast<int>(y + 0.5);
+      if (mu >= MW || mv >= MH) continue;
       // Eq. (2): point-to-plane ICP with projective data association.
       const cv::Vec3f& vm = model.vertex.at<cv::Vec3f>(mv, mu);
       const cv::Vec3f& nl = nrow[u];
