@@ -111,6 +111,7 @@ RenderedModel SplatRenderer::renderPoints(const SurfelMap& map, const Pose& T_wc
     atomicMin(zbuffer_[static_cast<std::size_t>(v * W + u)], pack(pc.z(), i));
   }
   out.index.create(H, W, CV_32S);
+  out.centre_px.create(H, W, CV_32FC2);
   out.levels[0].depth.create(H, W, CV_32F);
 #pragma omp parallel for
   for (int y = 0; y < H; ++y) {
@@ -124,8 +125,11 @@ RenderedModel SplatRenderer::renderPoints(const SurfelMap& map, const Pose& T_wc
       const auto bits = static_cast<std::uint32_t>(key >> 32);
       float z;
       std::memcpy(&z, &bits, sizeof z);
-      out.index.at<int>(y, x) = static_cast<int>(key & 0xFFFFFFFFu);
+      const auto i = static_cast<std::uint32_t>(key & 0xFFFFFFFFu);
+      out.index.at<int>(y, x) = static_cast<int>(i);
       out.levels[0].depth.at<float>(y, x) = z;
+      const Eigen::Vector3f pc = Rcw * map.position[i] + tcw;
+      out.centre_px.at<cv::Vec2f>(y, x) = cv::Vec2f(fx * pc.x() / pc.z() + cx, fy * pc.y() / pc.z() + cy);
     }
   }
   return out;

@@ -53,8 +53,6 @@ FusionStats SurfelFusion::fuse(SurfelMap& map, const preprocess::FramePyramid& f
   std::atomic<std::uint64_t>* owner = owner_.get();
   const Eigen::Matrix3f R = T.linear().cast<float>();
   const Eigen::Vector3f t = T.translation().cast<float>();
-  const Eigen::Matrix3f Rcw = R.transpose();
-  const Eigen::Vector3f tcw = -Rcw * t;
   const float fx = static_cast<float>(K.fx), fy = static_cast<float>(K.fy), cx = static_cast<float>(K.cx),
               cy = static_cast<float>(K.cy);
   const float min_cos_normal = static_cast<float>(std::cos(config_.normal_angle_deg * M_PI / 180.0));
@@ -91,9 +89,8 @@ FusionStats SurfelFusion::fuse(SurfelMap& map, const preprocess::FramePyramid& f
             continue;
           }
           if (dz > win || n_w.dot(map.normal[J]) < min_cos_normal) continue;  // another surface
-          const Eigen::Vector3f pc = Rcw * map.position[J] + tcw;
-          const float du = fx * pc.x() / pc.z() + cx - static_cast<float>(u);
-          const float dv = fy * pc.y() / pc.z() + cy - static_cast<float>(v);
+          const cv::Vec2f& c = index_map.centre_px.at<cv::Vec2f>(y, x);  // projected once, in the index map
+          const float du = c[0] - static_cast<float>(u), dv = c[1] - static_cast<float>(v);
           const float d2 = du * du + dv * dv;
           if (d2 < best_d2 || (d2 == best_d2 && map.confidence[J] > map.confidence[static_cast<std::size_t>(best)])) {
             best_d2 = d2;

@@ -19,9 +19,17 @@ Eigen::Vector3i cellCoords(CellKey k) {
           static_cast<int>((k & mask) - kBias)};
 }
 
+namespace {
+/// floor() without a libm call (the baseline x86-64 target has no round instruction).
+inline int floorToInt(float x) {
+  const int i = static_cast<int>(x);
+  return x < static_cast<float>(i) ? i - 1 : i;
+}
+}  // namespace
+
 CellKey cellOf(const Eigen::Vector3f& p, float cell_size) {
-  return cellKey({static_cast<int>(std::floor(p.x() / cell_size)), static_cast<int>(std::floor(p.y() / cell_size)),
-                  static_cast<int>(std::floor(p.z() / cell_size))});
+  const float inv = 1.0f / cell_size;
+  return cellKey({floorToInt(p.x() * inv), floorToInt(p.y() * inv), floorToInt(p.z() * inv)});
 }
 
 SurfelMap::SurfelMap(const MapConfig& config)

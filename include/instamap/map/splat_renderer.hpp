@@ -54,6 +54,7 @@ struct RenderedModel {
   cv::Mat index;     ///< CV_32S surfel index, -1 = empty (level 0)
   cv::Mat instance;  ///< CV_32S instance label (level 0)
   cv::Mat colour;    ///< CV_8UC3 BGR (level 0)
+  cv::Mat centre_px; ///< CV_32FC2 sub-pixel projection of the indexed surfel's centre (point index maps only)
   std::array<ModelLevel, preprocess::kLevels> levels;
   std::size_t surfels_considered = 0;  ///< after culling
 };
@@ -69,7 +70,7 @@ public:
 
   /// Index map for fusion: each surfel at the one pixel its centre projects
   /// to (nearest wins), so that neighbouring pixels can find their own surfel.
-  /// Fills index and levels[0].depth (the surfel centre's z) only.
+  /// Fills index, centre_px and levels[0].depth (the surfel centre's z) only.
   RenderedModel renderPoints(const SurfelMap& map, const Pose& camera_to_world, SurfelFilter filter, int now) const;
 
   const Intrinsics& intrinsics() const { return K_; }
