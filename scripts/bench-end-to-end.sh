@@ -28,7 +28,7 @@ run() {  # name sequence [extra args]
   "$bin" run "$seq" --out "$out/$name" --threads 2 --quiet "$@"
   "$bin" eval ate "$seq/groundtruth.txt" "$out/$name/trajectory.txt" --json "$out/$name/ate.json" > /dev/null
 }
-run synthetic "$out/synthetic"
+run synthetic_run "$out/synthetic"  # outputs beside, not inside, the sequence
 run fr1_desk "$data/tum_fr1_desk_9"
 run 7scenes "$data/7scenes_redkitchen_0000-0599"
 run 7scenes_icp "$data/7scenes_redkitchen_0000-0599" --rgb-weight const:0
@@ -50,7 +50,7 @@ tf, tot = times("7scenes")
 early, late = statistics.median(tot[50:150]), statistics.median(tot[-100:])
 print("| measure | value | target |")
 print("|---|---|---|")
-print(f"| ATE synthetic (300 frames, kinect noise) | {ate('synthetic')*1000:.2f} mm | <= 10 mm |")
+print(f"| ATE synthetic (300 frames, kinect noise) | {ate('synthetic_run')*1000:.2f} mm | <= 10 mm |")
 print(f"| ATE TUM fr1_desk (9 frames) | {ate('fr1_desk')*1000:.2f} mm | <= 10 mm |")
 print(f"| ATE 7-Scenes 600 frames, instamap (ICP + RGB) | {ate('7scenes')*1000:.2f} mm | <= 0.6 x Open3D |")
 print(f"| ATE 7-Scenes 600 frames, instamap (ICP only) | {ate('7scenes_icp')*1000:.2f} mm | |")
