@@ -127,6 +127,22 @@ FusionStats SurfelFusion::fuse(SurfelMap& map, const preprocess::FramePyramid& f
   // proposing pixels are covered by it and add nothing.
   const float sigma = static_cast<float>(config_.confidence_sigma), min_cos = static_cast<float>(config_.min_incidence_cos),
               max_r = static_cast<float>(config_.max_radius), growth = static_cast<float>(config_.max_radius_growth);
+  // The measurement of pixel (u, v) as a surfel, in world coordinates; the
+  // same for updating a surfel (pass 2) and for adding one (pass 3).
+  auto measure = [&](int u, int v) {
+    const float z = frame.raw_depth.at<float>(v, u);
+    const Eigen::Vector3f pc((static_cast<float>(u) - cx) * z / fx, (static_cast<float>(v) - cy) * z / fy, z);
+    const cv::Vec3f& nc = L0.normal.at<cv::Vec3f>(v, u);
+    const Eigen::Vector3f ncv(nc[0], nc[1], nc[2]);
+    const cv::Vec3b& bgr = frame.colour.at<cv::Vec3b>(v, u);
+    Surfel m;
+    m.position = R * pc + t;
+    m.normal = R * ncv;
+    m.colour = Eigen::Vector3f(bgr[2], bgr[1], bgr[0]);
+    m.radius = surfelRadius(z, fx, ncv.dot(-pc.normalized()), min_cos, max_r);
+    m.confidence = measurementConfidence(static_cast<float>(u), static_cast<float>(v), cx, cy, sigma);
+    return m;
+  };
   std::size_t updated = 0;
 #pragma omp parallel for schedule(static) reduction(+ : updated)
   for (int v = 0; v < H; ++v) {
@@ -139,15 +155,8 @@ FusionStats SurfelFusion::fuse(SurfelMap& map, const preprocess::FramePyramid& f
         candidate_[pix] = kCovered;
         continue;
       }
-      const float z = frame.raw_depth.at<float>(v, u);
-      const Eigen::Vector3f pc((static_cast<float>(u) - cx) * z / fx, (static_cast<float>(v) - cy) * z / fy, z);
-      const cv::Vec3f& nc = L0.normal.at<cv::Vec3f>(v, u);
-      const Eigen::Vector3f ncv(nc[0], nc[1], nc[2]);
-      const float cos_inc = ncv.dot(-pc.normalized());
-      const cv::Vec3b& bgr = frame.colour.at<cv::Vec3b>(v, u);
-      fuseMeasurement(map, i, R * pc + t, R * ncv, Eigen::Vector3f(bgr[2], bgr[1], bgr[0]),
-                      surfelRadius(z, fx, cos_inc, min_cos, max_r), measurementConfidence(static_cast<float>(u), static_cast<float>(v), cx, cy, sigma),
-                      now, growth);
+      const Surfel m = measure(u, v);
+      fuseMeasurement(map, i, m.position, m.normal, m.colour, m.radius, m.confidence, now, growth);
       if (semantics) {
         // p_o: running average over the frames that observed the surfel.
         const float po = semantics->p_object.at<float>(v, u);
@@ -161,27 +170,14 @@ FusionStats SurfelFusion::fuse(SurfelMap& map, const preprocess::FramePyramid& f
     }
   }
   stats.updated = updated;
-  for (std::size_t pix = 0; pix < candidate_.size(); ++pix) {
-    if (candidate_[pix] >= 0) map.moved(static_cast<std::size_t>(candidate_[pix]));  // owners only, now
-  }
 
   // Pass 3: unmatched valid pixels become new unstable surfels (in pixel order).
   for (int v = 0; v < H; ++v) {
     for (int u = 0; u < W; ++u) {
       const std::size_t pix = static_cast<std::size_t>(v * W + u);
       if (candidate_[pix] != kNone) continue;
-      const float z = frame.raw_depth.at<float>(v, u);
-      const cv::Vec3f& nc = L0.normal.at<cv::Vec3f>(v, u);
-      if (z <= 0.0f || std::isnan(nc[0])) continue;
-      const Eigen::Vector3f pc((static_cast<float>(u) - cx) * z / fx, (static_cast<float>(v) - cy) * z / fy, z);
-      const Eigen::Vector3f ncv(nc[0], nc[1], nc[2]);
-      const cv::Vec3b& bgr = frame.colour.at<cv::Vec3b>(v, u);
-      Surfel s;
-      s.position = R * pc + t;
-      s.normal = R * ncv;
-      s.colour = Eigen::Vector3f(bgr[2], bgr[1], bgr[0]);
-      s.confidence = measurementConfidence(static_cast<float>(u), static_cast<float>(v), cx, cy, sigma);
-      s.radius = surfelRadius(z, fx, ncv.dot(-pc.normalized()), min_cos, max_r);
+      if (frame.raw_depth.at<float>(v, u) <= 0.0f || std::isnan(L0.normal.at<cv::Vec3f>(v, u)[0])) continue;
+      Surfel s = measure(u, v);
       s.init_time = s.last_update = now;
       s.observations = 1;
       if (semantics) {
@@ -196,7 +192,7 @@ FusionStats SurfelFusion::fuse(SurfelMap& map, const preprocess::FramePyramid& f
     }
   }
 
-  // Pass 4: clean-up of surfels no pixel updated, then reset the owners touched.
+  // Pass 4: clean-up of surfels no pixel updated, then the owners' bookkeeping.
   auto updatedThisFrame = [&](std::size_t i) { return owner[i].load(std::memory_order_relaxed) != kNoOwner; };
   for (std::size_t pix = 0; pix < doomed_.size(); ++pix) {
     const std::int64_t d = doomed_[pix], m = merged_[pix];
@@ -210,8 +206,13 @@ FusionStats SurfelFusion::fuse(SurfelMap& map, const preprocess::FramePyramid& f
       ++stats.merged;
     }
   }
+  // Owners (the only candidates left >= 0): re-file moved surfels in the
+  // spatial index and reset their owner slot for the next frame.
   for (std::size_t pix = 0; pix < candidate_.size(); ++pix) {
-    if (candidate_[pix] >= 0) owner[candidate_[pix]].store(kNoOwner, std::memory_order_relaxed);
+    if (candidate_[pix] < 0) continue;
+    const auto i = static_cast<std::size_t>(candidate_[pix]);
+    map.moved(i);
+    owner[i].store(kNoOwner, std::memory_order_relaxed);
   }
   stats.removed_stale = map.removeStaleUnstable(now);
   return stats;

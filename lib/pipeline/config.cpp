@@ -88,12 +88,8 @@ void visitAll(Visitor& v, MapperConfig& c) {
 
 struct Writer : Visitor {
   json::Value doc = json::Value(json::Object{});
-  std::string cur;
-  void section(const char* n) override {
-    cur = n;
-    doc.set(cur, json::Value(json::Object{}));
-  }
-  json::Value& sec() { return const_cast<json::Value&>(*doc.find(cur)); }
+  void section(const char* n) override { doc.set(n, json::Value(json::Object{})); }
+  json::Value& sec() { return doc.asObject().back().second; }  // the section just opened
   void field(const char* n, double& v, const char*) override { sec().set(n, v); }
   void field(const char* n, int& v, const char*) override { sec().set(n, v); }
   void field(const char* n, bool& v, const char*) override { sec().set(n, v); }

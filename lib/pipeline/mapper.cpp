@@ -11,7 +11,8 @@ using Clock = std::chrono::steady_clock;
 double ms(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double, std::milli>(b - a).count(); }
 
 double coverage(const map::RenderedModel& m) {
-  return static_cast<double>(cv::countNonZero(m.levels[0].depth > 0)) / static_cast<double>(m.levels[0].depth.total());
+  // Rendered depth is 0 where empty, positive elsewhere.
+  return static_cast<double>(cv::countNonZero(m.levels[0].depth)) / static_cast<double>(m.levels[0].depth.total());
 }
 
 }  // namespace
