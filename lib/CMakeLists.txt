@@ -9,6 +9,8 @@ add_library(instamap
   io/ply.cpp
   eval/trajectory_metrics.cpp
   eval/trajectory_plot.cpp
+  eval/segmentation_iou.cpp
+  eval/reconstruction_error.cpp
   synth/scene.cpp
   synth/camera_path.cpp
   synth/sensor_noise.cpp
@@ -24,6 +26,13 @@ add_library(instamap
   pipeline/config.cpp
   pipeline/mapper.cpp
   io/surfel_ply.cpp
+  io/ycb_video.cpp
+  semantics/segmenter.cpp
+  semantics/instance_association.cpp
+  semantics/instance_table.cpp
+  semantics/instance_fusion.cpp
+  semantics/boundary_refinement.cpp
+  semantics/instance_export.cpp
 )
 add_library(instamap::instamap ALIAS instamap)
 target_include_directories(instamap PUBLIC
@@ -31,5 +40,12 @@ target_include_directories(instamap PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(instamap
   PUBLIC Eigen3::Eigen opencv_core opencv_imgproc opencv_imgcodecs
-  PRIVATE OpenMP::OpenMP_CXX Threads::Threads $<BUILD_INTERFACE:instamap_strict_options>)
+  PRIVATE OpenMP::OpenMP_CXX Threads::Threads $<BUILD_INTERFACE:instamap_strict_options>
+          # PCL (kd-tree, ICP) is private: only the reconstruction evaluation uses it.
+          pcl_common pcl_kdtree pcl_registration
+          # matio reads YCB-Video's meta.mat.
+          PkgConfig::MATIO)
+# GCC 12 reports false -Warray-bounds in Eigen's SSE loads of 3-vectors inside
+# PCL's ICP templates (Umeyama); only this file instantiates them.
+set_source_files_properties(eval/reconstruction_error.cpp PROPERTIES COMPILE_OPTIONS "-Wno-array-bounds")
 set_target_properties(instamap PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})

@@ -17,13 +17,17 @@ endfunction()
 instamap_test(test_util LABELS unit SOURCES util/json_test.cpp)
 instamap_test(test_io LABELS unit SOURCES
   io/tum_list_test.cpp io/camera_config_test.cpp io/sequence_test.cpp
-  io/trajectory_io_test.cpp io/predictions_test.cpp io/ply_test.cpp)
-instamap_test(test_eval LABELS unit SOURCES eval/trajectory_metrics_test.cpp)
+  io/trajectory_io_test.cpp io/predictions_test.cpp io/ply_test.cpp io/ycb_video_test.cpp)
+instamap_test(test_eval LABELS unit SOURCES eval/trajectory_metrics_test.cpp eval/segmentation_iou_test.cpp
+  eval/reconstruction_error_test.cpp)
 instamap_test(test_synth LABELS unit SOURCES
   synth/scene_test.cpp synth/renderer_test.cpp synth/detector_sim_test.cpp synth/sequence_writer_test.cpp)
 instamap_test(test_preprocess LABELS unit SOURCES preprocess/preprocess_test.cpp)
 instamap_test(test_map LABELS unit SOURCES map/surfel_map_test.cpp map/splat_renderer_test.cpp map/surfel_fusion_test.cpp)
 instamap_test(test_tracking LABELS unit SOURCES tracking/residuals_test.cpp tracking/joint_tracker_test.cpp)
+instamap_test(test_semantics LABELS unit SOURCES
+  semantics/instance_association_test.cpp semantics/instance_table_test.cpp semantics/instance_fusion_test.cpp
+  semantics/boundary_refinement_test.cpp semantics/segmenter_test.cpp)
 instamap_test(test_pipeline LABELS unit SOURCES pipeline/mapper_test.cpp)
 # Interoperability with PCL (its headers compile slowly: one small binary).
 instamap_test(test_pcl_interop LABELS unit SOURCES io/pcl_ply_test.cpp)

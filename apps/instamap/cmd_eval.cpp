@@ -5,6 +5,8 @@
 #include "commands.hpp"
 #include "instamap/core/error.hpp"
 #include "instamap/eval/trajectory_metrics.hpp"
+#include "instamap/eval/reconstruction_error.hpp"
+#include "instamap/eval/segmentation_iou.hpp"
 #include "instamap/eval/trajectory_plot.hpp"
 #include "instamap/io/trajectory_io.hpp"
 #include "instamap/util/json.hpp"
@@ -119,17 +121,120 @@ int evalRpe(const ArgList& argv) {
   return 0;
 }
 
+int evalIou(const ArgList& argv) {
+  std::string seq, run, json_out, predictions;
+  int min_pixels = 1;
+  Args a("eval iou", "2D instance IoU against SEQUENCE/labels: masks reprojected from the map (RUN_DIR/masks)\n"
+                     "and single-frame predictions (soft mask > 0.5). Map instances are matched one-to-one to\n"
+                     "ground-truth instances (Hungarian on total overlap); each prediction is matched to the\n"
+                     "ground-truth object of largest IoU. Means are over (frame, visible object) pairs.");
+  a.positional("SEQUENCE", "sequence folder with labels/ and instances.json", &seq)
+      .positional("RUN_DIR", "output folder of instamap run (masks/)", &run)
+      .option("--predictions", "DIR", "single-frame predictions (default SEQUENCE/predictions)", &predictions)
+      .option("--min-pixels", "N", "an object counts in a frame when it covers at least N pixels", &min_pixels)
+      .option("--json", "FILE", "write all figures as JSON", &json_out);
+  if (!a.parse(argv)) return 0;
+  if (min_pixels < 1) throw UsageError("--min-pixels must be at least 1");
+  eval::IouOptions o;
+  o.predictions = predictions;
+  o.min_gt_pixels = static_cast<std::size_t>(min_pixels);
+  const eval::IouResult r = eval::evaluateIou(seq, run, o);
+  std::printf("mean IoU single-frame: %.3f  map: %.3f  (%zu objects, %zu frames)\n", r.single_frame, r.map,
+              r.objects.size(), r.frames);
+  std::printf("  %-6s %-12s %-8s %-7s %-13s %s\n", "gt id", "class", "map id", "frames", "single-frame", "map");
+  for (const auto& ob : r.objects) {
+    std::printf("  %-6d %-12s %-8d %-7d %-13.3f %.3f\n", ob.gt_id, ob.gt_class.c_str(), ob.map_id, ob.frames,
+                ob.single_frame, ob.map);
+  }
+  if (!json_out.empty()) {
+    json::Value j;
+    j.set("single_frame_iou", r.single_frame);
+    j.set("map_iou", r.map);
+    j.set("pairs", r.pairs);
+    j.set("frames", r.frames);
+    json::Array objs;
+    for (const auto& ob : r.objects) {
+      json::Value e;
+      e.set("gt_id", ob.gt_id);
+      e.set("class", ob.gt_class);
+      e.set("map_id", ob.map_id);
+      e.set("frames", ob.frames);
+      e.set("single_frame_iou", ob.single_frame);
+      e.set("map_iou", ob.map);
+      objs.push_back(e);
+    }
+    j.set("objects", objs);
+    json::writeFile(json_out, j);
+  }
+  return 0;
+}
+
+int evalRecon(const ArgList& argv) {
+  std::string run, models, gt, json_out;
+  bool no_icp = false;
+  double icp_distance = 0.02;
+  Args a("eval recon", "Object reconstruction error: each object of RUN_DIR (instances.json, objects/*.ply) is\n"
+                       "brought into the ground-truth frame by the ATE alignment of RUN_DIR/trajectory.txt,\n"
+                       "refined by ICP against its model (the nearest by centroid), and scored by the mean\n"
+                       "distance of its points to the model surface (point-to-triangle for meshes).");
+  a.positional("RUN_DIR", "output folder of instamap run with detections", &run)
+      .positional("MODELS_DIR", "ground-truth models: <name>.ply meshes or <name>/points.xyz", &models)
+      .option("--gt-trajectory", "FILE", "ground-truth trajectory (TUM format)", &gt)
+      .option("--no-icp", "score after the trajectory alignment only", &no_icp)
+      .option("--icp-max-distance", "M", "ICP correspondence distance (m)", &icp_distance)
+      .option("--json", "FILE", "write all figures as JSON", &json_out);
+  if (!a.parse(argv)) return 0;
+  if (gt.empty()) throw UsageError("missing --gt-trajectory FILE");
+  if (!(icp_distance > 0)) throw UsageError("--icp-max-distance must be positive");
+  eval::ReconOptions o;
+  o.icp = !no_icp;
+  o.icp_max_distance = icp_distance;
+  const eval::ReconResult r = eval::evaluateReconstruction(run, models, gt, o);
+  std::printf("  %-5s %-12s %-10s %-9s %-12s %s\n", "id", "class", "model", "points", "aligned mm", "after ICP mm");
+  for (const auto& ob : r.objects) {
+    std::printf("  %-5d %-12s %-10s %-9zu %-12.2f %.2f\n", ob.id, ob.class_name.c_str(), ob.model.c_str(), ob.points,
+                ob.mean_before_icp_mm, ob.mean_mm);
+  }
+  std::printf("mean reconstruction error: %.2f mm (%zu objects, %zu without a model nearby)\n", r.mean_mm,
+              r.objects.size(), r.unmatched.size());
+  if (!json_out.empty()) {
+    json::Value j;
+    j.set("mean_mm", r.mean_mm);
+    json::Array objs;
+    for (const auto& ob : r.objects) {
+      json::Value e;
+      e.set("id", ob.id);
+      e.set("class", ob.class_name);
+      e.set("model", ob.model);
+      e.set("points", ob.points);
+      e.set("aligned_mm", ob.mean_before_icp_mm);
+      e.set("mean_mm", ob.mean_mm);
+      objs.push_back(e);
+    }
+    j.set("objects", objs);
+    json::Array un;
+    for (int id : r.unmatched) un.emplace_back(id);
+    j.set("unmatched", un);
+    json::writeFile(json_out, j);
+  }
+  return r.objects.empty() ? 1 : 0;
+}
+
 }  // namespace
 
 int cmdEval(const ArgList& argv) {
-  const char* usage = "usage: instamap eval <ate|rpe> ... [--help]";
+  const char* usage = "usage: instamap eval <ate|rpe|iou|recon> ... [--help]";
   if (argv.empty()) throw UsageError(std::string("missing evaluation kind; ") + usage);
   const ArgList rest(argv.begin() + 1, argv.end());
   if (argv[0] == "ate") return evalAte(rest);
   if (argv[0] == "rpe") return evalRpe(rest);
+  if (argv[0] == "iou") return evalIou(rest);
+  if (argv[0] == "recon") return evalRecon(rest);
   if (argv[0] == "--help" || argv[0] == "-h") {
     std::cout << usage << "\n\n  ate   absolute trajectory error (TUM evaluate_ate.py)\n"
-              << "  rpe   relative pose error (TUM evaluate_rpe.py --fixed_delta)\n";
+              << "  rpe   relative pose error (TUM evaluate_rpe.py --fixed_delta)\n"
+              << "  iou   2D instance IoU of reprojected map masks and single-frame predictions\n"
+              << "  recon object reconstruction error against ground-truth models\n";
     return 0;
   }
   throw UsageError("unknown evaluation '" + argv[0] + "'; " + usage);

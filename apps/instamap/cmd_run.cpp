@@ -1,9 +1,11 @@
 #include <atomic>
+#include <chrono>
 #include <csignal>
 #include <cstdio>
 #include <iostream>
 
 #include <omp.h>
+#include <opencv2/imgcodecs.hpp>
 #include <unistd.h>
 
 #include "args.hpp"
@@ -15,6 +17,8 @@
 #include "instamap/io/surfel_ply.hpp"
 #include "instamap/io/trajectory_io.hpp"
 #include "instamap/pipeline/mapper.hpp"
+#include "instamap/semantics/instance_export.hpp"
+#include "instamap/semantics/segmenter.hpp"
 #include "run_report.hpp"
 
 namespace instamap::cli {
@@ -36,15 +40,64 @@ std::unique_ptr<tracking::RgbWeightProvider> makeWeightProvider(const std::strin
   throw UsageError("--rgb-weight: expected const:VALUE or predictions, got '" + spec + "'");
 }
 
+std::unique_ptr<semantics::InstanceSegmenter> makeSegmenter(const std::string& spec, const io::Sequence& seq,
+                                                           const std::filesystem::path& pred_dir, bool strict,
+                                                           std::uint64_t seed) {
+  if (spec == "none") return nullptr;
+  if (spec == "simulated") return std::make_unique<semantics::SimulatedSegmenter>(seq.dir(), synth::DetectorSimConfig{}, seed);
+  if (spec == "predictions") {
+    if (!std::filesystem::is_directory(pred_dir)) throw InputError(pred_dir, "predictions folder not found");
+    return std::make_unique<semantics::PredictionsSegmenter>(pred_dir, strict);
+  }
+  if (spec.empty()) {  // predictions when the folder exists, else geometry only
+    if (!std::filesystem::is_directory(pred_dir)) return nullptr;
+    return std::make_unique<semantics::PredictionsSegmenter>(pred_dir, strict);
+  }
+  throw UsageError("--detections: expected predictions, simulated or none, got '" + spec + "'");
+}
+
+void makeDir(const std::filesystem::path& dir) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) throw InputError(dir, "cannot create folder: " + ec.message());
+}
+
+/// instances.json, objects/<id>_<class>.ply and map_instances.ply; the ids written.
+std::vector<int> writeInstanceOutputs(const std::filesystem::path& out, const pipeline::Mapper& mapper) {
+  const auto& m = mapper.map();
+  const auto summaries = semantics::summarizeInstances(m, mapper.instances(), mapper.config().semantics.min_observations);
+  std::vector<int> ids;
+  for (const auto& s : summaries) ids.push_back(s.id);
+  std::vector<char> kept(mapper.instances().size() + 1, 0);
+  for (int id : ids) kept[static_cast<std::size_t>(id)] = 1;
+  auto shown = [&](std::size_t i) {
+    const int id = m.objectInstance(i);
+    return id > 0 && static_cast<std::size_t>(id) < kept.size() && kept[static_cast<std::size_t>(id)] ? id : 0;
+  };
+  json::writeFile(out / "instances.json", semantics::instancesToJson(summaries, mapper.instances().classes()));
+  makeDir(out / "objects");
+  for (const auto& s : summaries) {
+    io::writeSurfelPly(out / "objects" / semantics::objectFileName(s), m,
+                       [&](std::size_t i) { return m.objectInstance(i) == s.id; });
+  }
+  io::writeSurfelPly(out / "map_instances.ply", m, {},
+                     [&](std::size_t i) { return semantics::instanceColour(shown(i)); });
+  return ids;
+}
+
 }  // namespace
 
 int cmdRun(const ArgList& argv) {
   std::string seq_dir, out, intrinsics, config_file, predictions, rgb_weight;
   double depth_scale = 0.0;
   int frames = 0, threads = 0;
-  bool quiet = false, print_config = false, describe = false;
+  bool quiet = false, print_config = false, describe = false, strict = false, no_refine = false, no_masks = false;
+  std::string detections;
+  int seed = 1;
   Args a("run", "Track and map an RGB-D sequence (TUM layout): writes trajectory.txt (flushed per frame),\n"
-                "map.ply, report.json and frame_times.csv into --out.");
+                "map.ply, report.json and frame_times.csv into --out. With detections (SEQUENCE/predictions,\n"
+                "or --detections) it also fuses instances and writes instances.json, objects/*.ply,\n"
+                "map_instances.ply and masks/<stem>.png (instance ids reprojected from the final map).");
   a.positional("SEQUENCE", "sequence folder", &seq_dir, false)
       .option("--out", "DIR", "output folder (created)", &out)
       .option("--intrinsics", "fx,fy,cx,cy", "camera intrinsics (overrides camera.txt)", &intrinsics)
@@ -56,6 +109,13 @@ int cmdRun(const ArgList& argv) {
       .option("--threads", "N", "OpenMP threads (0 = all cores)", &threads)
       .option("--rgb-weight", "const:W|predictions", "photometric weight source (default: const, pipeline.rgb_weight)", &rgb_weight)
       .option("--predictions", "DIR", "predictions folder (default SEQUENCE/predictions)", &predictions)
+      .option("--detections", "predictions|simulated|none",
+              "instance detections: the predictions folder (default when it exists), the simulated detector on\n"
+              "SEQUENCE/labels, or none", &detections)
+      .option("--strict", "invalid predictions are fatal (default: the frame's detections are skipped and counted)", &strict)
+      .option("--no-refine", "turn boundary refinement off (ablation)", &no_refine)
+      .option("--no-masks", "do not write masks/ (reprojected instance masks)", &no_masks)
+      .option("--seed", "N", "seed of the simulated detector", &seed)
       .option("--quiet", "no progress or summary output", &quiet);
   if (!a.parse(argv)) return 0;
   pipeline::MapperConfig cfg;
@@ -73,6 +133,7 @@ int cmdRun(const ArgList& argv) {
   if (frames < 0) throw UsageError("--frames must be non-negative");
   if (threads < 0) throw UsageError("--threads must be non-negative");
   if (threads > 0) omp_set_num_threads(threads);
+  if (no_refine) cfg.semantics.refinement.enabled = false;
 
   io::SequenceOptions so;
   if (!intrinsics.empty()) so.camera.intrinsics = io::parseIntrinsicsFlag(intrinsics);
@@ -80,6 +141,7 @@ int cmdRun(const ArgList& argv) {
   const io::Sequence seq = io::Sequence::open(seq_dir, so);
   const std::filesystem::path pred_dir = predictions.empty() ? seq.dir() / "predictions" : std::filesystem::path(predictions);
   if (!predictions.empty() && !std::filesystem::is_directory(pred_dir)) throw InputError(pred_dir, "predictions folder not found");
+  auto segmenter = makeSegmenter(detections, seq, pred_dir, strict, static_cast<std::uint64_t>(seed));
   auto weight = makeWeightProvider(rgb_weight, cfg.pipeline.rgb_weight);
   const bool want_predicted_weight = rgb_weight == "predictions";
   const std::size_t n = frames > 0 ? std::min<std::size_t>(static_cast<std::size_t>(frames), seq.size()) : seq.size();
@@ -89,7 +151,9 @@ int cmdRun(const ArgList& argv) {
     std::cerr << "instamap run: " << seq.dir().string() << ", " << n << " of " << seq.size() << " frames, "
               << first.rgb.cols << "x" << first.rgb.rows << "\n  camera fx " << K.fx << " fy " << K.fy << " cx " << K.cx
               << " cy " << K.cy << ", " << seq.camera().depth_units_per_metre << " units/m (" << seq.camera().source
-              << ")\n  photometric weight " << weight->describe() << ", " << omp_get_max_threads() << " threads\n";
+              << ")\n  photometric weight " << weight->describe() << ", " << omp_get_max_threads() << " threads\n"
+              << "  detections: " << (segmenter ? segmenter->describe() : std::string("none (geometry only)"))
+              << (segmenter && !cfg.semantics.refinement.enabled ? ", boundary refinement off" : "") << '\n';
   }
   std::error_code ec;
   std::filesystem::create_directories(out, ec);
@@ -97,6 +161,8 @@ int cmdRun(const ArgList& argv) {
   const std::filesystem::path out_dir(out);
   io::TrajectoryWriter traj(out_dir / "trajectory.txt");
   pipeline::Mapper mapper(cfg, seq.camera(), first.rgb.cols, first.rgb.rows, std::move(weight));
+  if (segmenter) mapper.enableSemantics();
+  std::vector<std::pair<std::string, Pose>> poses;  // per processed frame, for the reprojected masks
   RunReport report;
   std::signal(SIGINT, onSignal);
   std::signal(SIGTERM, onSignal);
@@ -106,8 +172,15 @@ int cmdRun(const ArgList& argv) {
     std::optional<io::Frame> f = stream.next();
     if (!f) break;
     std::optional<double> pw;
-    if (want_predicted_weight) pw = io::readPredictedWeight(pred_dir, f->info.stem);
-    const pipeline::FrameResult r = mapper.process(f->rgb, f->depth, pw);
+    std::optional<semantics::FrameSegmentation> det;
+    if (segmenter) {
+      const auto s0 = std::chrono::steady_clock::now();
+      det = segmenter->segment({f->index, f->info.stem, f->rgb.size(), &f->rgb});
+      report.addDetectionInput(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - s0).count());
+    }
+    if (want_predicted_weight) pw = det ? det->weight : io::readPredictedWeight(pred_dir, f->info.stem);
+    const pipeline::FrameResult r = mapper.process(f->rgb, f->depth, pw, det ? &*det : nullptr);
+    poses.emplace_back(f->info.stem, r.pose);
     if (!isValidPose(r.pose, 1e-6)) throw InputError(f->info.rgb, "tracking produced an invalid pose");
     traj.write(f->info.timestamp, r.pose, f->info.stamp_text);
     report.add(r);
@@ -125,12 +198,31 @@ int cmdRun(const ArgList& argv) {
   const std::size_t written = io::writeSurfelPly(out_dir / "map.ply", mapper.map());
   json::Value rep = report.toJson(mapper, interrupted);
   rep.set("sequence", seq.dir().string());
+  std::size_t objects = 0;
+  if (segmenter) {
+    const std::vector<int> ids = writeInstanceOutputs(out_dir, mapper);
+    objects = ids.size();
+    if (!no_masks) {
+      makeDir(out_dir / "masks");
+      for (const auto& [stem, pose] : poses) {
+        const cv::Mat mask = semantics::renderInstanceMask(mapper.renderer(), mapper.map(), pose, mapper.frames(), ids);
+        const auto file = out_dir / "masks" / (stem + ".png");
+        if (!cv::imwrite(file.string(), mask)) throw InputError(file, "cannot write mask");
+      }
+    }
+    rep.set("semantics", report.semanticsJson(mapper, segmenter->skippedFrames()));
+  }
   json::writeFile(out_dir / "report.json", rep);
   report.writeFrameTimes(out_dir / "frame_times.csv");
   if (!quiet) {
     std::printf("frames %zu (lost %zu), surfels %zu, median track+fuse %.1f ms, %.1f fps overall\n", report.frames(),
                 report.lost(), written, report.medianTrackFuseMs(),
                 static_cast<double>(report.frames()) / std::max(report.totalSeconds(), 1e-9));
+    if (segmenter) {
+      std::printf("instances %zu output (%zu created; output needs surfels and %d detections), frames with skipped "
+                  "detections %zu\n", objects, mapper.instances().size(), mapper.config().semantics.min_observations,
+                  segmenter->skippedFrames());
+    }
   }
   if (interrupted) {
     std::cerr << "instamap run: interrupted after " << report.frames() << " frames; results so far are in " << out << '\n';

@@ -20,6 +20,41 @@ void RunReport::add(const pipeline::FrameResult& r) {
   times_.push_back(r.times);
   if (r.lost) lost_.emplace_back(r.index, r.lost_reason);
   if (r.predicted_from_unstable) ++fallback_predictions_;
+  detections_ += static_cast<std::size_t>(r.semantics.detections);
+  matched_ += static_cast<std::size_t>(r.semantics.matched);
+  created_ += static_cast<std::size_t>(r.semantics.created);
+  refined_ += r.semantics.refinement.assigned;
+  refine_resets_ += r.semantics.refinement.reset;
+}
+
+json::Value RunReport::semanticsJson(const pipeline::Mapper& mapper, std::size_t skipped_frames) const {
+  json::Value j;
+  const auto& table = mapper.instances();
+  std::size_t object_surfels = 0;
+  const auto& m = mapper.map();
+  for (std::size_t i = 0; i < m.slots(); ++i) object_surfels += m.alive[i] && m.objectInstance(i) != 0;
+  j.set("instances", table.size());
+  j.set("classes", table.classes().size());
+  j.set("object_surfels", object_surfels);
+  j.set("detections", detections_);
+  j.set("detections_matched", matched_);
+  j.set("detections_new_instance", created_);
+  j.set("frames_with_skipped_detections", skipped_frames);
+  j.set("refinement_assigned", refined_);
+  j.set("refinement_resets", refine_resets_);
+  std::vector<double> sem;
+  for (const auto& x : times_) sem.push_back(x.semantics);
+  j.set("semantics_ms", stats(sem));
+  j.set("detection_input_ms", stats(detection_input_ms_));
+  // One class vector per instance versus one per surfel (surfels x classes x 4 bytes).
+  const std::size_t per_instance = table.classProbabilityBytes();
+  const std::size_t per_surfel = m.size() * table.classes().size() * sizeof(float);
+  json::Value mem;
+  mem.set("per_instance_bytes", per_instance);
+  mem.set("per_surfel_equivalent_bytes", per_surfel);
+  mem.set("ratio", per_surfel ? static_cast<double>(per_instance) / static_cast<double>(per_surfel) : 0.0);
+  j.set("class_probability_memory", mem);
+  return j;
 }
 
 json::Value RunReport::stats(std::vector<double> v) {

@@ -12,6 +12,11 @@ namespace instamap::cli {
 class RunReport {
 public:
   void add(const pipeline::FrameResult& r);
+  /// Time spent reading or computing the frame's detections (ms).
+  void addDetectionInput(double ms) { detection_input_ms_.push_back(ms); }
+  /// The semantic part of report.json: instances, detections, refinement,
+  /// semantics time and the memory of class probabilities.
+  json::Value semanticsJson(const pipeline::Mapper& mapper, std::size_t skipped_frames) const;
   /// Median and 95th percentile of a stage (ms) over frames [first, last).
   static json::Value stats(std::vector<double> v);
   json::Value toJson(const pipeline::Mapper& mapper, bool interrupted) const;
@@ -26,6 +31,8 @@ private:
   std::vector<pipeline::StageTimes> times_;
   std::vector<std::pair<int, std::string>> lost_;
   std::size_t fallback_predictions_ = 0;
+  std::vector<double> detection_input_ms_;
+  std::size_t detections_ = 0, matched_ = 0, created_ = 0, refined_ = 0, refine_resets_ = 0;
 };
 
 /// Peak resident set size of this process in bytes.

@@ -2,6 +2,7 @@
 
 #include <cstring>
 #include <fstream>
+#include <sstream>
 #include <vector>
 
 #include "instamap/core/error.hpp"
@@ -9,7 +10,8 @@
 namespace instamap::io {
 
 std::size_t writeSurfelPly(const std::filesystem::path& file, const map::SurfelMap& m,
-                           const std::function<bool(std::size_t)>& keep) {
+                           const std::function<bool(std::size_t)>& keep,
+                           const std::function<Eigen::Vector3f(std::size_t)>& colour) {
   std::vector<std::size_t> ids;
   for (std::size_t i = 0; i < m.slots(); ++i)
     if (m.alive[i] && (!keep || keep(i))) ids.push_back(i);
@@ -29,19 +31,101 @@ std::size_t writeSurfelPly(const std::filesystem::path& file, const map::SurfelM
   for (const std::size_t i : ids) {
     put(m.position[i].data(), 12);
     put(m.normal[i].data(), 12);
+    const Eigen::Vector3f rgb = colour ? colour(i) : m.colour[i];
     for (int k = 0; k < 3; ++k) {
-      const float c = m.colour[i][k];
+      const float c = rgb[k];
       const auto b = static_cast<unsigned char>(c < 0 ? 0 : c > 255 ? 255 : c + 0.5f);
       put(&b, 1);
     }
     put(&m.radius[i], 4);
     put(&m.confidence[i], 4);
-    put(&m.instance[i], 4);
+    const std::int32_t inst = m.objectInstance(i);
+    put(&inst, 4);
     put(&m.p_object[i], 4);
   }
   out.write(buf.data(), static_cast<std::streamsize>(buf.size()));
   if (!out) throw InputError(file, "write failed");
   return ids.size();
+}
+
+std::vector<Eigen::Vector3f> readPlyPoints(const std::filesystem::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw InputError(file, "cannot open PLY file");
+  std::string line;
+  if (!std::getline(in, line) || line.rfind("ply", 0) != 0) throw InputError(file, "not a PLY file");
+  bool ascii = false, in_vertex = false;
+  std::size_t n = 0, record = 0;
+  int props = 0, ix = -1, iy = -1, iz = -1;
+  std::vector<std::pair<std::size_t, std::string>> layout;  // (offset, type) per vertex property
+  while (std::getline(in, line)) {
+    std::istringstream ls(line);
+    std::string w;
+    ls >> w;
+    if (w == "format") {
+      std::string f;
+      ls >> f;
+      ascii = f == "ascii";
+      if (!ascii && f != "binary_little_endian") throw InputError(file, "unsupported PLY format " + f);
+    } else if (w == "element") {
+      std::string name;
+      ls >> name;
+      in_vertex = name == "vertex";
+      if (in_vertex) ls >> n;
+    } else if (w == "property" && in_vertex) {
+      std::string type, name;
+      ls >> type >> name;
+      std::size_t size = 0;
+      if (type == "float" || type == "float32" || type == "int" || type == "int32" || type == "uint" || type == "uint32") size = 4;
+      else if (type == "double" || type == "float64") size = 8;
+      else if (type == "uchar" || type == "uint8" || type == "char" || type == "int8") size = 1;
+      else if (type == "short" || type == "ushort" || type == "int16" || type == "uint16") size = 2;
+      else throw InputError(file, "unsupported vertex property type " + type);
+      if (name == "x") ix = props;
+      if (name == "y") iy = props;
+      if (name == "z") iz = props;
+      layout.emplace_back(record, type);
+      record += size;
+      ++props;
+    } else if (w == "end_header") {
+      break;
+    }
+  }
+  if (ix < 0 || iy < 0 || iz < 0) throw InputError(file, "vertices need x y z");
+  auto isFloat = [](const std::string& t) { return t == "float" || t == "float32"; };
+  auto isDouble = [](const std::string& t) { return t == "double" || t == "float64"; };
+  for (int k : {ix, iy, iz}) {
+    const std::string& t = layout[static_cast<std::size_t>(k)].second;
+    if (!isFloat(t) && !isDouble(t)) throw InputError(file, "x y z must be float or double");
+  }
+  std::vector<Eigen::Vector3f> pts(n);
+  std::vector<char> row(record);
+  std::vector<double> vals(static_cast<std::size_t>(props));
+  for (std::size_t i = 0; i < n; ++i) {
+    if (ascii) {
+      if (!std::getline(in, line)) throw InputError(file, "truncated vertex data");
+      std::istringstream ls(line);
+      for (auto& v : vals) ls >> v;
+      if (!ls) throw InputError(file, "bad vertex line " + std::to_string(i));
+      pts[i] = Eigen::Vector3d(vals[static_cast<std::size_t>(ix)], vals[static_cast<std::size_t>(iy)], vals[static_cast<std::size_t>(iz)]).cast<float>();
+      continue;
+    }
+    in.read(row.data(), static_cast<std::streamsize>(record));
+    if (!in) throw InputError(file, "truncated vertex data");
+    float xyz[3];
+    const int idx[3] = {ix, iy, iz};
+    for (int k = 0; k < 3; ++k) {
+      const auto& [off, type] = layout[static_cast<std::size_t>(idx[k])];
+      if (isFloat(type)) {
+        std::memcpy(&xyz[k], row.data() + off, 4);
+      } else {
+        double d;
+        std::memcpy(&d, row.data() + off, 8);
+        xyz[k] = static_cast<float>(d);
+      }
+    }
+    pts[i] = {xyz[0], xyz[1], xyz[2]};
+  }
+  return pts;
 }
 
 }  // namespace instamap::io

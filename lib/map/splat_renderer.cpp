@@ -202,7 +202,7 @@ RenderedModel SplatRenderer::render(const SurfelMap& map, const Pose& T_wc, Surf
       const auto bits = static_cast<std::uint32_t>(key >> 32);
       std::memcpy(&z, &bits, sizeof z);
       out.index.at<int>(y, x) = static_cast<int>(i);
-      out.instance.at<int>(y, x) = map.instance[i];
+      out.instance.at<int>(y, x) = map.objectInstance(i);
       const Eigen::Vector3f& c = map.colour[i];  // RGB 0..255
       out.colour.at<cv::Vec3b>(y, x) = cv::Vec3b(cv::saturate_cast<std::uint8_t>(c.z()), cv::saturate_cast<std::uint8_t>(c.y()),
                                                  cv::saturate_cast<std::uint8_t>(c.x()));

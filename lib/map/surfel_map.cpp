@@ -33,7 +33,8 @@ CellKey cellOf(const Eigen::Vector3f& p, float cell_size) {
 }
 
 SurfelMap::SurfelMap(const MapConfig& config)
-    : config_(config), stable_(static_cast<float>(config.stable_confidence)) {}
+    : config_(config), stable_(static_cast<float>(config.stable_confidence)),
+      object_p_(static_cast<float>(config.object_probability)) {}
 
 std::int64_t SurfelMap::add(const Surfel& s) {
   if (alive_count_ >= config_.capacity) {

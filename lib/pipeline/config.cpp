@@ -45,6 +45,7 @@ void visitAll(Visitor& v, MapperConfig& c) {
   v.field("stable_confidence", m.stable_confidence, "c_stable: surfels above this confidence are stable");
   v.field("unstable_timeout", m.unstable_timeout, "frames an unstable surfel may go without an update");
   v.field("active_window", m.active_window, "delta_t: surfels not updated for this many frames are inactive (object surfels never)");
+  v.field("object_probability", m.object_probability, "a labelled surfel belongs to its instance when its averaged p_o reaches this (or refinement assigned it)");
 
   v.section("render");
   auto& r = c.render;
@@ -84,6 +85,23 @@ void visitAll(Visitor& v, MapperConfig& c) {
   v.field("rgb_weight", q.rgb_weight, "constant photometric weight w_rgb");
   v.field("min_stable_coverage", q.min_stable_coverage, "predict from all active surfels when stable ones cover less than this share");
   v.field("constant_velocity", q.constant_velocity, "initial guess from the last inter-frame motion");
+
+  v.section("semantics");
+  auto& a = c.semantics.association;
+  v.field("overlap_threshold", a.overlap_threshold, "a mask joins the instance with the largest U = |M and M^| / |M^| above this");
+  v.field("mask_threshold", a.mask_threshold, "soft-mask probability above which a pixel is in the mask");
+  v.field("min_score", a.min_score, "detections scoring less are ignored");
+  v.field("min_mask_pixels", a.min_mask_pixels, "masks with fewer pixels join no instance");
+  v.field("min_observations", c.semantics.min_observations, "instances detected in fewer frames are left out of the outputs (false positives)");
+  auto& b = c.semantics.refinement;
+  v.field("refine", b.enabled, "boundary refinement on (--no-refine turns it off)");
+  v.field("refine_p_low", b.p_low, "boundary candidates have refine_p_low < p_o < refine_p_high");
+  v.field("refine_p_high", b.p_high, "see refine_p_low");
+  v.field("refine_pixel_threshold", b.pixel_threshold, "theta grows only when the surfel's pixel has p_o above this ...");
+  v.field("refine_neighbourhood_px", b.neighbourhood_px, "... and an object pixel lies within this many pixels");
+  v.field("refine_window", b.window, "n: frames per decision (1..254)");
+  v.field("refine_sigma", b.sigma, "sigma_object: theta needed at the end of the window to assign the surfel");
+  v.field("refine_assign_radius_px", b.assign_radius_px, "search radius (pixels) for the closest instance at assignment");
 }
 
 struct Writer : Visitor {
@@ -175,6 +193,11 @@ void applyConfigJson(MapperConfig& config, const json::Value& doc, const std::st
   if (!doc.isObject()) throw InputError(source + ": the configuration must be a JSON object");
   Reader r(doc, source);
   visitAll(r, config);
+  const auto& rf = config.semantics.refinement;
+  if (rf.window < 1 || rf.window > 254) throw InputError(source + ": semantics.refine_window must be in 1..254");
+  if (rf.sigma < 0) throw InputError(source + ": semantics.refine_sigma must be non-negative");
+  const auto& as = config.semantics.association;
+  if (!(as.mask_threshold >= 0.0 && as.mask_threshold < 1.0)) throw InputError(source + ": semantics.mask_threshold must be in [0, 1)");
   // Unknown keys are mistakes (typos would otherwise be ignored silently).
   const json::Value known = configToJson(config);
   for (const auto& [sec, fields] : doc.asObject()) {

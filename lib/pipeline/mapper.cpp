@@ -25,9 +25,16 @@ Mapper::Mapper(const MapperConfig& config, const CameraModel& camera, int width,
       renderer_(config.render, camera.K, width, height),
       tracker_(config.tracker),
       fusion_(config.fusion),
-      rgb_weight_(std::move(rgb_weight)) {}
+      rgb_weight_(std::move(rgb_weight)),
+      instance_fusion_(config.semantics.association),
+      refiner_(config.semantics.refinement) {}
 
 FrameResult Mapper::process(const cv::Mat& rgb, const cv::Mat& depth, std::optional<double> predicted_weight) {
+  return process(rgb, depth, predicted_weight, nullptr);
+}
+
+FrameResult Mapper::process(const cv::Mat& rgb, const cv::Mat& depth, std::optional<double> predicted_weight,
+                            const semantics::FrameSegmentation* detections) {
   FrameResult r;
   r.index = frame_;
   const auto t0 = Clock::now();
@@ -61,13 +68,37 @@ FrameResult Mapper::process(const cv::Mat& rgb, const cv::Mat& depth, std::optio
   }
   r.pose = pose_;
   const auto t4 = Clock::now();
+  double semantics_ms = 0.0;
   if (!r.lost) {
     // A lost frame is not fused: a wrong pose would corrupt the map.
     const map::RenderedModel index = renderer_.renderPoints(map_, pose_, map::SurfelFilter::Active, frame_);
-    r.fusion = fusion_.fuse(map_, frame, index, pose_, frame_);
+    if (semantic_) {
+      // Detections meet the map built up to the previous frame, seen from the tracked pose.
+      const auto s0 = Clock::now();
+      const semantics::FrameSegmentation none;
+      const semantics::FrameSegmentation& d = detections ? *detections : none;
+      semantics::InstanceFusionResult sem;
+      if (d.instances.empty()) {
+        sem.pixels.p_object = cv::Mat::zeros(index.index.size(), CV_32F);
+        sem.pixels.instance = cv::Mat::zeros(index.index.size(), CV_32S);
+      } else {
+        sem = instance_fusion_.apply(d, semantics::labelIndexMap(map_, index), frame_, instances_);
+      }
+      r.semantics.detections = static_cast<int>(d.instances.size());
+      r.semantics.matched = sem.matched;
+      r.semantics.created = sem.created;
+      const auto s1 = Clock::now();
+      r.fusion = fusion_.fuse(map_, frame, index, pose_, frame_, &sem.pixels);
+      const auto s2 = Clock::now();
+      r.semantics.refinement = refiner_.apply(map_, index, sem.pixels);
+      semantics_ms = ms(s0, s1) + ms(s2, Clock::now());
+    } else {
+      r.fusion = fusion_.fuse(map_, frame, index, pose_, frame_);
+    }
   }
   const auto t5 = Clock::now();
-  r.times.fuse = ms(t4, t5);
+  r.times.semantics = semantics_ms;
+  r.times.fuse = ms(t4, t5) - semantics_ms;
   r.times.total = ms(t0, t5);
   ++frame_;
   return r;

@@ -4,7 +4,7 @@ set(W ${CMAKE_CURRENT_BINARY_DIR}/work)
 
 # cli_test(<name> EXIT <code|nonzero> [STDOUT re] [STDERR re] [LABELS l] [FIXTURES f] CMD args...)
 function(cli_test name)
-  cmake_parse_arguments(T "" "EXIT;STDOUT;STDERR;LABELS;FIXTURES;SETUP" "CMD" ${ARGN})
+  cmake_parse_arguments(T "" "EXIT;STDOUT;STDERR;LABELS;SETUP" "CMD;FIXTURES" ${ARGN})
   set(defs -DEXPECT_EXIT=${T_EXIT})
   if(DEFINED T_STDOUT)
     list(APPEND defs "-DEXPECT_STDOUT=${T_STDOUT}")
@@ -19,7 +19,7 @@ function(cli_test name)
   endif()
   set_tests_properties(cli.${name} PROPERTIES LABELS "${T_LABELS}")
   if(T_FIXTURES)
-    set_tests_properties(cli.${name} PROPERTIES FIXTURES_REQUIRED ${T_FIXTURES})
+    set_tests_properties(cli.${name} PROPERTIES FIXTURES_REQUIRED "${T_FIXTURES}")
   endif()
   if(T_SETUP)
     set_tests_properties(cli.${name} PROPERTIES FIXTURES_SETUP ${T_SETUP})
@@ -69,3 +69,31 @@ cli_test(ate_tum_reference EXIT 0 LABELS realdata STDOUT "ATE RMSE: 0.013473 m \
          CMD eval ate ${D}/rgbd_dataset_freiburg1_xyz/groundtruth.txt ${D}/rgbd_dataset_freiburg1_xyz/evo_example_rgbdslam_drift_estimate.txt)
 cli_test(rpe_tum EXIT 0 LABELS realdata STDOUT "RPE translation RMSE: [0-9.]+ m, rotation RMSE: [0-9.]+ deg"
          CMD eval rpe ${D}/rgbd_dataset_freiburg2_desk/groundtruth.txt ${D}/rgbd_dataset_freiburg2_desk/evo_example_ORB_estimate.txt)
+
+# Semantic mapping: a 60-frame 160x120 sequence with simulated predictions.
+cli_test(synth_sem EXIT 0 STDOUT "frames 60" SETUP synth_sem CMD synth ${W}/sem --frames 60 --width 160 --height 120)
+cli_test(run_sem EXIT 0 STDOUT "instances [1-9][0-9]* output" FIXTURES synth_sem SETUP ran_sem
+         CMD run ${W}/sem --out ${W}/run_sem --threads 2)
+cli_test(eval_iou EXIT 0 STDOUT "mean IoU single-frame: 0\\.[0-9]+  map: 0\\.[0-9]+  \\([1-9] objects, 60 frames\\)"
+         FIXTURES ran_sem CMD eval iou ${W}/sem ${W}/run_sem --json ${W}/iou.json)
+cli_test(eval_recon EXIT 0 STDOUT "mean reconstruction error: [0-9.]+ mm \\([1-9] objects"
+         FIXTURES ran_sem CMD eval recon ${W}/run_sem ${W}/sem/models --gt-trajectory ${W}/sem/groundtruth.txt)
+cli_test(eval_recon_no_gt EXIT 2 STDERR "missing --gt-trajectory" FIXTURES ran_sem CMD eval recon ${W}/run_sem ${W}/sem/models)
+cli_test(eval_recon_no_models EXIT 1 STDERR "nomodels: models folder not found" FIXTURES ran_sem
+         CMD eval recon ${W}/run_sem ${W}/nomodels --gt-trajectory ${W}/sem/groundtruth.txt)
+cli_test(run_sem_simulated EXIT 0 STDOUT "instances [1-9][0-9]* output" FIXTURES synth_sem
+         CMD run ${W}/sem --out ${W}/run_sim --detections simulated --no-refine --no-masks --threads 2)
+cli_test(eval_iou_no_masks EXIT 1 STDERR "no reprojected masks" FIXTURES synth_sem
+         CMD eval iou ${W}/sem ${W}/nothing)
+cli_test(run_bad_detections EXIT 2 STDERR "--detections: expected predictions, simulated or none" FIXTURES synth_sem
+         CMD run ${W}/sem --out ${W}/x --detections maybe)
+# Predictions of another image size: fatal with --strict, skipped and counted without.
+cli_test(run_predictions_wrong_size_strict EXIT 1 STDERR "_0.png: mask is 96x72 but the frame is 160x120"
+         FIXTURES synth synth_sem CMD run ${W}/sem --out ${W}/x --predictions ${W}/seq/predictions --strict --frames 3 --quiet)
+cli_test(run_predictions_wrong_size_lenient EXIT 0 STDOUT "frames with skipped detections [1-3]"
+         FIXTURES synth synth_sem CMD run ${W}/sem --out ${W}/x2 --predictions ${W}/seq/predictions --frames 3 --no-masks)
+foreach(c "eval;iou" "eval;recon")
+  string(REPLACE ";" "_" n "${c}")
+  cli_test(help_${n} EXIT 0 STDOUT "usage: instamap" CMD ${c} --help)
+endforeach()
+

@@ -17,6 +17,7 @@ Surfel facing(float x, float y, float z, float r, int instance = 0) {
   s.confidence = 20.0f;
   s.colour = {200, 100, 50};
   s.instance = instance;
+  s.p_object = instance != 0 ? 0.9f : 0.0f;  // labelled surfels are object surfels
   return s;
 }
 

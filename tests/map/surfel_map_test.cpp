@@ -81,8 +81,15 @@ TEST(SurfelMap, ObjectSurfelsAreAlwaysActive) {
   const auto bg = static_cast<std::size_t>(m.add(at(0, 0, 0, 20.0f, 0)));
   const auto obj = static_cast<std::size_t>(m.add(at(0, 0, 0, 20.0f, 0)));
   m.instance[obj] = 3;
+  m.p_object[obj] = 0.7f;  // an object surfel: labelled, and p_o reaches 0.5
   EXPECT_TRUE(m.isActive(bg, 200));
   EXPECT_FALSE(m.isActive(bg, 201));
   EXPECT_TRUE(m.isActive(obj, 100000));
   EXPECT_TRUE(m.isStable(bg));
+  m.p_object[obj] = 0.3f;  // labelled once but mostly background: an ordinary surfel
+  EXPECT_EQ(m.objectInstance(obj), 0);
+  EXPECT_FALSE(m.isActive(obj, 100000));
+  m.refine_frames[obj] = kRefinedSurfel;  // boundary refinement assigned it
+  EXPECT_EQ(m.objectInstance(obj), 3);
+  EXPECT_TRUE(m.isActive(obj, 100000));
 }

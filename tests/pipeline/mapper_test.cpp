@@ -1,10 +1,16 @@
 #include <gtest/gtest.h>
 
+#include <map>
+
+#include <opencv2/imgcodecs.hpp>
+
 #include "instamap/core/error.hpp"
 #include "instamap/eval/trajectory_metrics.hpp"
 #include "instamap/io/sequence.hpp"
 #include "instamap/io/trajectory_io.hpp"
 #include "instamap/pipeline/mapper.hpp"
+#include "instamap/semantics/instance_export.hpp"
+#include "instamap/semantics/segmenter.hpp"
 #include "support/test_support.hpp"
 
 using namespace instamap;
@@ -51,4 +57,68 @@ TEST(Config, JsonRoundTripAndErrors) {
   for (const char* key : {"preprocess.max_depth", "map.stable_confidence", "tracker.iterations_level0", "fusion.confidence_sigma",
                           "pipeline.rgb_weight", "render.far"})
     EXPECT_NE(table.find(key), std::string::npos) << key;
+}
+
+TEST(Mapper, FusesInstancesWithTheirClasses) {
+  test::TempDir tmp;
+  test::makeSmallSequence(tmp / "seq", 30, 320, 240);
+  const auto seq = io::Sequence::open(tmp / "seq");
+  pipeline::MapperConfig cfg;
+  pipeline::Mapper mapper(cfg, seq.camera(), 320, 240, std::make_unique<tracking::ConstantRgbWeight>(cfg.pipeline.rgb_weight));
+  mapper.enableSemantics();
+  semantics::PredictionsSegmenter seg(tmp / "seq" / "predictions", true);
+  const auto gt = semantics::readGroundTruthInstances(tmp / "seq" / "instances.json");
+  std::map<int, std::map<int, int>> votes;  // map instance -> gt id -> pixels, from the labels
+  for (std::size_t i = 0; i < seq.size(); ++i) {
+    const auto f = seq.load(i);
+    const auto det = seg.segment({i, f.info.stem, f.rgb.size(), &f.rgb});
+    const auto r = mapper.process(f.rgb, f.depth, std::nullopt, det ? &*det : nullptr);
+    ASSERT_FALSE(r.lost) << "frame " << i;
+    EXPECT_EQ(r.semantics.detections, det ? static_cast<int>(det->instances.size()) : 0);
+    EXPECT_EQ(r.semantics.matched + r.semantics.created, r.semantics.detections);
+  }
+  // Reproject the final map at the last pose and compare with the last labels.
+  const auto last = seq.load(seq.size() - 1);
+  const cv::Mat labels = cv::imread((tmp / "seq" / "labels" / (last.info.stem + ".png")).string(), cv::IMREAD_UNCHANGED);
+  const cv::Mat mask = semantics::renderInstanceMask(mapper.renderer(), mapper.map(), mapper.pose(), mapper.frames());
+  for (int v = 0; v < mask.rows; ++v)
+    for (int u = 0; u < mask.cols; ++u)
+      if (mask.at<std::uint16_t>(v, u)) ++votes[mask.at<std::uint16_t>(v, u)][labels.at<std::uint16_t>(v, u)];
+  int checked = 0;
+  for (const auto& s : semantics::summarizeInstances(mapper.map(), mapper.instances(), 3)) {
+    const auto it = votes.find(s.id);
+    if (it == votes.end()) continue;
+    int best_gt = 0, best_n = 0, total = 0;
+    for (const auto& [g, n] : it->second) {
+      total += n;
+      if (n > best_n) best_n = n, best_gt = g;
+    }
+    if (total < 50) continue;  // barely in view at the end
+    ASSERT_GT(best_gt, 0) << "instance " << s.id << " lies on the background";
+    EXPECT_GT(best_n, 0.8 * total) << "instance " << s.id << " straddles objects";
+    // Averaging over frames undoes the simulated detector's class confusions.
+    EXPECT_EQ(s.class_index, gt.instance_class[static_cast<std::size_t>(best_gt)]) << "instance " << s.id;
+    ++checked;
+  }
+  EXPECT_GE(checked, 3);
+  // One class vector per instance, far smaller than one per surfel.
+  EXPECT_LT(mapper.instances().classProbabilityBytes() * 100, mapper.map().size() * gt.classes.size() * sizeof(float));
+}
+
+TEST(Mapper, SemanticFramesWithoutDetectionsCountAsBackground) {
+  test::TempDir tmp;
+  test::makeSmallSequence(tmp / "seq", 3, 160, 120);
+  const auto seq = io::Sequence::open(tmp / "seq");
+  pipeline::MapperConfig cfg;
+  pipeline::Mapper mapper(cfg, seq.camera(), 160, 120, std::make_unique<tracking::ConstantRgbWeight>(0.0));
+  mapper.enableSemantics();
+  for (std::size_t i = 0; i < seq.size(); ++i) {
+    const auto f = seq.load(i);
+    mapper.process(f.rgb, f.depth, std::nullopt, nullptr);
+  }
+  const auto& m = mapper.map();
+  std::size_t labelled = 0;
+  for (std::size_t i = 0; i < m.slots(); ++i) labelled += m.alive[i] && (m.instance[i] != 0 || m.p_object[i] != 0.0f);
+  EXPECT_EQ(labelled, 0u);
+  EXPECT_EQ(mapper.instances().size(), 0u);
 }

@@ -18,7 +18,11 @@ struct MapConfig {
   double stable_confidence = 10.0;   ///< c_stable: surfels above it are stable
   int unstable_timeout = 20;         ///< frames an unstable surfel may go without update
   int active_window = 200;           ///< delta_t: older surfels are inactive (object surfels never)
+  double object_probability = 0.5;   ///< a labelled surfel belongs to its instance when p_o >= this (or refined)
 };
+
+/// refine_frames value of a surfel that boundary refinement assigned to its instance.
+constexpr std::uint8_t kRefinedSurfel = 0xFF;
 
 using CellKey = std::int64_t;
 
@@ -72,7 +76,12 @@ public:
   bool isStable(std::size_t i) const { return confidence[i] > stable_; }
   /// Active at time `now`: updated within the window, or part of an object.
   bool isActive(std::size_t i, int now) const {
-    return instance[i] != 0 || now - last_update[i] <= config_.active_window;
+    return objectInstance(i) != 0 || now - last_update[i] <= config_.active_window;
+  }
+  /// The instance surfel i belongs to, 0 for background: its label counts
+  /// when its averaged p_o reaches object_probability or refinement assigned it.
+  std::int32_t objectInstance(std::size_t i) const {
+    return instance[i] != 0 && (p_object[i] >= object_p_ || refine_frames[i] == kRefinedSurfel) ? instance[i] : 0;
   }
 
   /// Surfel indices whose cells overlap the axis-aligned box [lo, hi].
@@ -97,6 +106,7 @@ private:
   void unlinkFromCell(std::size_t i);
   MapConfig config_;
   float stable_;  // config_.stable_confidence, as the arrays' type
+  float object_p_;  // config_.object_probability, as the arrays' type
   std::vector<CellKey> cell_;         // cell of each slot
   std::vector<std::uint32_t> slot_in_cell_;  // position inside its cell's list
   std::unordered_map<CellKey, std::vector<std::uint32_t>> cells_;

@@ -8,6 +8,8 @@
 #include "instamap/map/surfel_fusion.hpp"
 #include "instamap/map/surfel_map.hpp"
 #include "instamap/preprocess/frame_preprocessor.hpp"
+#include "instamap/semantics/boundary_refinement.hpp"
+#include "instamap/semantics/instance_fusion.hpp"
 #include "instamap/tracking/joint_tracker.hpp"
 #include "instamap/util/json.hpp"
 
@@ -19,6 +21,12 @@ struct PipelineConfig {
   bool constant_velocity = true;     ///< initial guess from the last inter-frame motion
 };
 
+struct SemanticsConfig {
+  semantics::InstanceFusionConfig association;
+  semantics::RefinementConfig refinement;
+  int min_observations = 3;  ///< instances detected in fewer frames are not output (false positives)
+};
+
 struct MapperConfig {
   preprocess::PreprocessConfig preprocess;
   map::MapConfig map;
@@ -26,6 +34,7 @@ struct MapperConfig {
   tracking::TrackerConfig tracker;
   map::FusionConfig fusion;
   PipelineConfig pipeline;
+  SemanticsConfig semantics;
 };
 
 /// All values as JSON: {"section": {"field": value, ...}, ...}.

@@ -11,6 +11,9 @@
 #include "instamap/map/surfel_map.hpp"
 #include "instamap/pipeline/config.hpp"
 #include "instamap/preprocess/frame_preprocessor.hpp"
+#include "instamap/semantics/boundary_refinement.hpp"
+#include "instamap/semantics/instance_fusion.hpp"
+#include "instamap/semantics/instance_table.hpp"
 #include "instamap/tracking/joint_tracker.hpp"
 #include "instamap/tracking/rgb_weight.hpp"
 
@@ -18,6 +21,11 @@ namespace instamap::pipeline {
 
 struct StageTimes {  ///< milliseconds
   double preprocess = 0, predict = 0, track = 0, fuse = 0, semantics = 0, total = 0;
+};
+
+struct SemanticsResult {
+  int detections = 0, matched = 0, created = 0;
+  semantics::RefinementStats refinement;
 };
 
 struct FrameResult {
@@ -30,6 +38,7 @@ struct FrameResult {
   map::FusionStats fusion;
   StageTimes times;
   bool predicted_from_unstable = false;  ///< stable surfels covered too little of the view
+  SemanticsResult semantics;
 };
 
 class Mapper {
@@ -39,6 +48,15 @@ public:
 
   /// Tracks and fuses one frame (rgb CV_8UC3, depth CV_16UC1).
   FrameResult process(const cv::Mat& rgb, const cv::Mat& depth, std::optional<double> predicted_weight = std::nullopt);
+
+  /// Semantic mapping: from now on every frame is also fused with instance
+  /// semantics; a frame passes its detections (nullptr = none detected, so
+  /// its pixels count as background in every surfel's p_o average).
+  void enableSemantics() { semantic_ = true; }
+  bool semantic() const { return semantic_; }
+  FrameResult process(const cv::Mat& rgb, const cv::Mat& depth, std::optional<double> predicted_weight,
+                      const semantics::FrameSegmentation* detections);
+  const semantics::InstanceTable& instances() const { return instances_; }
 
   const map::SurfelMap& map() const { return map_; }
   map::SurfelMap& map() { return map_; }
@@ -56,6 +74,10 @@ private:
   tracking::JointTracker tracker_;
   map::SurfelFusion fusion_;
   std::unique_ptr<tracking::RgbWeightProvider> rgb_weight_;
+  semantics::InstanceFusion instance_fusion_;
+  semantics::BoundaryRefiner refiner_;
+  semantics::InstanceTable instances_;
+  bool semantic_ = false;
   int frame_ = 0;
   Pose pose_ = Pose::Identity();
   Pose motion_ = Pose::Identity();  // last inter-frame motion (camera frame)

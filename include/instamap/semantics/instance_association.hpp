@@ -1,0 +1,35 @@
+#pragma once
+/// Data association of detected masks with map instances (Hoang et al.,
+/// Sec. "Fusion and Segmentation Improvement"): a mask M joins the instance o
+/// whose rendered mask M^_o maximises U(M, M^_o) = |M ∩ M^_o| / |M^_o| when
+/// U exceeds a threshold; otherwise it starts a new instance. Two masks of
+/// one frame never share an instance: conflicts go to the larger U.
+#include <cstdint>
+#include <map>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+namespace instamap::semantics {
+
+/// Pixel counts of one frame: |M^_o| per rendered instance and |M ∩ M^_o|
+/// per (mask, instance).
+struct OverlapCounts {
+  std::map<int, std::size_t> rendered;                 ///< instance id -> |M^_o|
+  std::vector<std::map<int, std::size_t>> intersection;  ///< per mask: id -> |M ∩ M^_o|
+};
+
+/// U(M, M^) = |M ∩ M^| / |M^| (0 when M^ is empty).
+inline double overlapRatio(std::size_t intersection, std::size_t rendered) {
+  return rendered == 0 ? 0.0 : static_cast<double>(intersection) / static_cast<double>(rendered);
+}
+
+/// Counts overlaps of binary masks (CV_8UC1, non-zero = in M) with a rendered
+/// instance-label map (CV_32S, 0 = no instance). All images the same size.
+OverlapCounts countOverlaps(const std::vector<cv::Mat>& masks, const cv::Mat& rendered_instances);
+
+/// Per mask: the instance id it joins, or 0 for "new instance". Candidates
+/// with U > threshold are taken in decreasing U, one-to-one (ties: lower id).
+std::vector<int> associateMasks(const OverlapCounts& counts, double threshold);
+
+}  // namespace instamap::semantics

@@ -1,0 +1,63 @@
+#pragma once
+/// Instance fusion for one frame: associates the frame's detections with the
+/// map's instances (instance_association.hpp), averages their class vectors
+/// into the instance table, and turns the masks into per-pixel semantics for
+/// surfel fusion (instance id of object pixels, non-background probability).
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "instamap/map/splat_renderer.hpp"
+#include "instamap/map/surfel_fusion.hpp"
+#include "instamap/map/surfel_map.hpp"
+#include "instamap/semantics/instance_table.hpp"
+#include "instamap/semantics/segmenter.hpp"
+
+namespace instamap::semantics {
+
+struct InstanceFusionConfig {
+  double overlap_threshold = 0.3;  ///< U(M, M^) must exceed this to join an instance
+  double mask_threshold = 0.5;     ///< soft mask > this is the binary mask M
+  double min_score = 0.0;          ///< detections scoring less are ignored
+  int min_mask_pixels = 1;         ///< binary masks smaller than this are ignored
+};
+
+struct InstanceFusionResult {
+  map::PixelSemantics pixels;      ///< for SurfelFusion::fuse and BoundaryRefiner::apply
+  std::vector<int> instance_of;    ///< per detection: its instance id, 0 when ignored
+  int created = 0, matched = 0;
+};
+
+/// Whether a soft-mask byte (round(255 p)) exceeds the probability threshold.
+inline bool maskByteAbove(std::uint8_t value, double threshold) {
+  return static_cast<double>(value) > 255.0 * threshold;
+}
+
+/// The instance-label map that association compares masks with: each pixel of
+/// a point index map labelled with its surfel's instance (0 for background).
+cv::Mat labelIndexMap(const map::SurfelMap& map, const map::RenderedModel& index_map);
+
+/// Per-pixel semantics from masks and their instance ids (0 = ignored):
+/// p_object = max over detections of p (0 outside every mask); instance =
+/// id of the most probable mask among those above the threshold.
+map::PixelSemantics pixelSemantics(const std::vector<cv::Mat>& soft_masks, const std::vector<int>& ids,
+                                   double mask_threshold, cv::Size size);
+
+class InstanceFusion {
+public:
+  explicit InstanceFusion(const InstanceFusionConfig& config = {}) : config_(config) {}
+
+  /// Associates `segmentation` with the instances in `rendered_instances`
+  /// (labelIndexMap of the map before this frame's fusion, at the tracked
+  /// pose) and updates `table`. Throws std::invalid_argument when the class
+  /// list differs from the table's.
+  InstanceFusionResult apply(const FrameSegmentation& segmentation, const cv::Mat& rendered_instances, int frame,
+                             InstanceTable& table) const;
+
+  const InstanceFusionConfig& config() const { return config_; }
+
+private:
+  InstanceFusionConfig config_;
+};
+
+}  // namespace instamap::semantics

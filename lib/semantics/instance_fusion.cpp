@@ -1,0 +1,87 @@
+#include "instamap/semantics/instance_fusion.hpp"
+
+#include <cmath>
+#include <stdexcept>
+
+#include <opencv2/imgproc.hpp>
+
+#include "instamap/semantics/instance_association.hpp"
+
+namespace instamap::semantics {
+
+cv::Mat labelIndexMap(const map::SurfelMap& map, const map::RenderedModel& index_map) {
+  cv::Mat out(index_map.index.size(), CV_32S);
+#pragma omp parallel for schedule(static)
+  for (int v = 0; v < out.rows; ++v) {
+    const int* idx = index_map.index.ptr<int>(v);
+    int* o = out.ptr<int>(v);
+    for (int u = 0; u < out.cols; ++u) o[u] = idx[u] < 0 ? 0 : map.objectInstance(static_cast<std::size_t>(idx[u]));
+  }
+  return out;
+}
+
+map::PixelSemantics pixelSemantics(const std::vector<cv::Mat>& soft_masks, const std::vector<int>& ids,
+                                   double mask_threshold, cv::Size size) {
+  cv::Mat best = cv::Mat::zeros(size, CV_8UC1);
+  map::PixelSemantics s;
+  s.instance = cv::Mat::zeros(size, CV_32S);
+  // Byte values strictly above 255 * threshold are in the binary mask.
+  const double cut = std::floor(255.0 * mask_threshold);
+  cv::Mat more, above;
+  for (std::size_t k = 0; k < soft_masks.size(); ++k) {
+    const cv::Mat& m = soft_masks[k];
+    if (ids[k] != 0) {
+      cv::compare(m, best, more, cv::CMP_GT);
+      cv::threshold(m, above, cut, 255, cv::THRESH_BINARY);
+      cv::bitwise_and(more, above, more);
+      s.instance.setTo(ids[k], more);
+    }
+    cv::max(best, m, best);
+  }
+  best.convertTo(s.p_object, CV_32F, 1.0 / 255.0);
+  return s;
+}
+
+InstanceFusionResult InstanceFusion::apply(const FrameSegmentation& seg, const cv::Mat& rendered, int frame,
+                                           InstanceTable& table) const {
+  if (!table.setClasses(seg.classes)) throw std::invalid_argument("InstanceFusion: the class list differs from earlier frames'");
+  InstanceFusionResult r;
+  const std::size_t n = seg.instances.size();
+  r.instance_of.assign(n, 0);
+  std::vector<cv::Mat> binary, soft;
+  std::vector<std::size_t> used;  // detection index of each binary mask
+  const double cut = std::floor(255.0 * config_.mask_threshold);
+  for (std::size_t k = 0; k < n; ++k) {
+    const io::PredictedInstance& d = seg.instances[k];
+    if (d.score < config_.min_score) continue;
+    soft.push_back(d.mask);
+    cv::Mat b;
+    cv::threshold(d.mask, b, cut, 255, cv::THRESH_BINARY);
+    if (cv::countNonZero(b) < config_.min_mask_pixels) {
+      r.instance_of[k] = -1;  // counts for p_object, joins no instance
+      continue;
+    }
+    binary.push_back(std::move(b));
+    used.push_back(k);
+  }
+  const std::vector<int> joined = associateMasks(countOverlaps(binary, rendered), config_.overlap_threshold);
+  for (std::size_t b = 0; b < used.size(); ++b) {
+    const io::PredictedInstance& d = seg.instances[used[b]];
+    if (joined[b] != 0) {
+      table.observe(joined[b], d.class_probs, frame);
+      r.instance_of[used[b]] = joined[b];
+      ++r.matched;
+    } else {
+      r.instance_of[used[b]] = table.create(d.class_probs, frame);
+      ++r.created;
+    }
+  }
+  std::vector<int> ids;
+  for (std::size_t k = 0; k < n; ++k)
+    if (seg.instances[k].score >= config_.min_score) ids.push_back(std::max(r.instance_of[k], 0));
+  r.pixels = pixelSemantics(soft, ids, config_.mask_threshold, rendered.size());
+  for (int& id : r.instance_of) id = std::max(id, 0);
+  return r;
+}
+
+}  // namespace instamap::semantics
