@@ -6,6 +6,7 @@ packages=(
   g++ cmake ninja-build pkg-config
   libeigen3-dev libopencv-dev libpcl-dev libflann-dev libceres-dev libmatio-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  python3-torchvision  # tests of scripts/export_maskrcnn.py
 )
 missing=()
 for p in "${packages[@]}"; do

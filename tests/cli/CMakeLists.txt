@@ -97,3 +97,10 @@ foreach(c "eval;iou" "eval;recon")
   cli_test(help_${n} EXIT 0 STDOUT "usage: instamap" CMD ${c} --help)
 endforeach()
 
+# The Mask R-CNN exporter (python3-torchvision), untrained, read back strictly.
+# Debian's python3 (where apt puts torchvision), not whichever is first in PATH.
+find_program(INSTAMAP_PYTHON python3 PATHS /usr/bin NO_DEFAULT_PATH REQUIRED)
+add_test(NAME cli.export_maskrcnn
+         COMMAND ${CMAKE_COMMAND} -DPYTHON=${INSTAMAP_PYTHON} -DSCRIPT=${PROJECT_SOURCE_DIR}/scripts/export_maskrcnn.py
+                 -DCLI=${CLI} -DWORK=${W}/exporter -P ${CMAKE_CURRENT_SOURCE_DIR}/run_exporter.cmake)
+set_tests_properties(cli.export_maskrcnn PROPERTIES LABELS "unit;python" TIMEOUT 300)
