@@ -163,7 +163,13 @@ FusionStats SurfelFusion::fuse(SurfelMap& map, const preprocess::FramePyramid& f
         const auto obs = static_cast<float>(map.observations[i]);
         map.p_object[i] = (map.p_object[i] * obs + po) / (obs + 1.0f);
         const int inst = semantics->instance.at<int>(v, u);
-        if (inst != 0) map.instance[i] = inst;
+        if (inst != 0) {
+          if (config_.label_vote) {
+            voteLabel(map.instance[i], map.label_votes[i], inst);
+          } else {
+            map.instance[i] = inst;
+          }
+        }
       }
       if (map.observations[i] < 65535) ++map.observations[i];
       ++updated;
@@ -183,6 +189,7 @@ FusionStats SurfelFusion::fuse(SurfelMap& map, const preprocess::FramePyramid& f
       if (semantics) {
         s.p_object = semantics->p_object.at<float>(v, u);
         s.instance = semantics->instance.at<int>(v, u);
+        s.label_votes = s.instance != 0 ? 1 : 0;
       }
       if (map.add(s) >= 0) {
         ++stats.added;

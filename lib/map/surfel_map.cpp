@@ -59,6 +59,7 @@ std::int64_t SurfelMap::add(const Surfel& s) {
     observations.push_back(0);
     refine_count.push_back(0);
     refine_frames.push_back(0);
+    label_votes.push_back(0);
     alive.push_back(0);
     cell_.push_back(0);
     slot_in_cell_.push_back(0);
@@ -75,6 +76,7 @@ std::int64_t SurfelMap::add(const Surfel& s) {
   observations[i] = s.observations;
   refine_count[i] = s.refine_count;
   refine_frames[i] = s.refine_frames;
+  label_votes[i] = s.label_votes;
   alive[i] = 1;
   const CellKey key = cellOf(s.position, static_cast<float>(config_.cell_size));
   auto& list = cells_[key];
@@ -129,6 +131,7 @@ Surfel SurfelMap::get(std::size_t i) const {
   s.observations = observations[i];
   s.refine_count = refine_count[i];
   s.refine_frames = refine_frames[i];
+  s.label_votes = label_votes[i];
   return s;
 }
 

@@ -79,6 +79,7 @@ void visitAll(Visitor& v, MapperConfig& c) {
   v.field("free_space_removal", f.free_space_removal, "remove unstable surfels seen through");
   v.field("merge_redundant", f.merge_redundant, "merge unstable surfels into coinciding stable ones");
   v.field("merge_distance", f.merge_distance, "... closer than this times the stable surfel's radius");
+  v.field("label_vote", f.label_vote, "instance labels change by majority vote (false: the latest mask's label wins)");
 
   v.section("pipeline");
   auto& q = c.pipeline;

@@ -74,6 +74,7 @@ RefinementStats BoundaryRefiner::apply(map::SurfelMap& map, const map::RenderedM
         continue;
       }
       map.instance[i] = id;
+      map.label_votes[i] = 1;
       map.refine_frames[i] = map::kRefinedSurfel;
       ++st.assigned;
     }

@@ -120,3 +120,23 @@ TEST(SurfelFusion, SemanticsSetInstanceAndAverageObjectProbability) {
   EXPECT_NEAR(m.p_object[i], 0.6f, 1e-6f);
   EXPECT_EQ(m.observations[i], 2);
 }
+
+TEST(FusionMaths, InstanceLabelsChangeByMajorityVote) {
+  std::int32_t label = 0;
+  std::uint8_t votes = 0;
+  voteLabel(label, votes, 4);
+  voteLabel(label, votes, 4);
+  voteLabel(label, votes, 4);
+  EXPECT_EQ(label, 4);
+  EXPECT_EQ(votes, 3);
+  voteLabel(label, votes, 9);  // one stray detection does not relabel
+  EXPECT_EQ(label, 4);
+  EXPECT_EQ(votes, 2);
+  voteLabel(label, votes, 9);
+  voteLabel(label, votes, 9);  // support gone: the persistent label takes over
+  EXPECT_EQ(label, 4);
+  EXPECT_EQ(votes, 0);
+  voteLabel(label, votes, 9);
+  EXPECT_EQ(label, 9);
+  EXPECT_EQ(votes, 1);
+}

@@ -28,6 +28,7 @@ struct FusionConfig {
   bool free_space_removal = true;   ///< remove unstable surfels the measurement sees through
   bool merge_redundant = true;      ///< merge unstable surfels into a coinciding stable neighbour
   double merge_distance = 0.5;      ///< ... when closer than this times the stable one's radius (neighbours sit ~0.7 apart)
+  bool label_vote = true;           ///< a surfel's instance label changes by majority vote, not to the latest mask's
 };
 
 /// Per-pixel extra input to fusion from the semantics module (optional).
@@ -60,6 +61,21 @@ inline float surfelRadius(float z, float f, float cos_incidence, float min_cos, 
 inline float depthWindow(const FusionConfig& c, float z) {
   const double zd = z;
   return static_cast<float>(c.depth_window + c.depth_window_quadratic * zd * zd);
+}
+
+/// One observation of instance `observed` (non-zero) for a surfel holding
+/// `label` with `votes` support (Boyer-Moore majority vote): agreement adds
+/// support, disagreement removes it, and the label changes only when its
+/// support is gone. A single false detection cannot relabel an established
+/// object surfel; a persistent one does.
+inline void voteLabel(std::int32_t& label, std::uint8_t& votes, std::int32_t observed) {
+  if (label == observed || label == 0 || votes == 0) {
+    if (label != observed) votes = 0;
+    label = observed;
+    if (votes < 255) ++votes;
+  } else {
+    --votes;
+  }
 }
 
 /// Confidence-weighted average of one surfel with a measurement (in place).

@@ -46,6 +46,7 @@ struct Surfel {
   std::uint16_t observations = 0;  ///< frames that observed it (for the p_o average)
   std::uint8_t refine_count = 0;   ///< boundary-refinement confidence theta(s)
   std::uint8_t refine_frames = 0;  ///< frames since the refinement window started
+  std::uint8_t label_votes = 0;    ///< support of `instance` over competing labels (majority vote)
 };
 
 class SurfelMap {
@@ -57,7 +58,7 @@ public:
   std::vector<float> confidence, radius, p_object;
   std::vector<std::int32_t> init_time, last_update, instance;
   std::vector<std::uint16_t> observations;
-  std::vector<std::uint8_t> refine_count, refine_frames, alive;
+  std::vector<std::uint8_t> refine_count, refine_frames, label_votes, alive;
 
   /// Adds a surfel; returns its index, or -1 when the map is at capacity.
   std::int64_t add(const Surfel& s);
@@ -99,7 +100,7 @@ public:
   /// Bytes per surfel slot across all arrays.
   static constexpr std::size_t bytesPerSurfel() {
     return 3 * sizeof(Eigen::Vector3f) + 3 * sizeof(float) + 3 * sizeof(std::int32_t) + sizeof(std::uint16_t) +
-           3 * sizeof(std::uint8_t) + sizeof(CellKey) + sizeof(std::uint32_t);
+           4 * sizeof(std::uint8_t) + sizeof(CellKey) + sizeof(std::uint32_t);
   }
 
 private:
