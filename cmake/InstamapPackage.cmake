@@ -11,6 +11,7 @@ install(TARGETS instamap EXPORT instamapTargets
         RUNTIME DESTINATION "${CMAKE_INSTALL_BINDIR}"
         INCLUDES DESTINATION "${CMAKE_INSTALL_INCLUDEDIR}")
 install(TARGETS instamap_cli RUNTIME DESTINATION "${CMAKE_INSTALL_BINDIR}")
+install(FILES "${PROJECT_SOURCE_DIR}/models/rgb_weight.json" DESTINATION "${CMAKE_INSTALL_DATADIR}/instamap/models")
 install(EXPORT instamapTargets NAMESPACE instamap:: DESTINATION "${INSTAMAP_CMAKE_DIR}")
 
 configure_package_config_file("${PROJECT_SOURCE_DIR}/cmake/instamapConfig.cmake.in"

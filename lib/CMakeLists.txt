@@ -17,14 +17,18 @@ add_library(instamap
   synth/renderer.cpp
   synth/detector_sim.cpp
   synth/sequence_writer.cpp
+  synth/photometric_stretches.cpp
   preprocess/frame_preprocessor.cpp
   map/surfel_map.cpp
   map/splat_renderer.cpp
   map/surfel_fusion.cpp
   tracking/joint_tracker.cpp
   tracking/rgb_weight.cpp
+  tracking/rgb_features.cpp
+  learn/logistic_regression.cpp
   pipeline/config.cpp
   pipeline/mapper.cpp
+  pipeline/weight_labelling.cpp
   io/surfel_ply.cpp
   io/ycb_video.cpp
   semantics/segmenter.cpp

@@ -29,6 +29,13 @@ Args& Args::positional(const std::string& name, const std::string& help, std::st
   return *this;
 }
 
+Args& Args::positionals(const std::string& name, const std::string& help, std::vector<std::string>* target) {
+  rest_name_ = name;
+  rest_help_ = help;
+  rest_ = target;
+  return *this;
+}
+
 Args& Args::option(const std::string& name, const std::string& metavar, const std::string& help, std::string* target) {
   opts_.push_back({name, metavar, help, *target, false, [target](const std::string& v) { *target = v; }});
   return *this;
@@ -84,7 +91,11 @@ bool Args::parse(const std::vector<std::string>& args) {
       given_.push_back(name);
       continue;
     }
-    if (next_pos >= pos_.size()) throw UsageError("unexpected argument '" + a + "' (see --help)");
+    if (next_pos >= pos_.size()) {
+      if (!rest_) throw UsageError("unexpected argument '" + a + "' (see --help)");
+      rest_->push_back(a);
+      continue;
+    }
     *pos_[next_pos++].target = a;
   }
   for (std::size_t k = next_pos; k < pos_.size(); ++k) {
@@ -97,11 +108,13 @@ std::string Args::help() const {
   std::ostringstream s;
   s << "usage: instamap " << command_;
   for (const auto& p : pos_) s << ' ' << (p.required ? p.name : "[" + p.name + "]");
+  if (rest_) s << ' ' << rest_name_ << "...";
   if (!opts_.empty()) s << " [options]";
   s << "\n\n" << summary_ << "\n";
-  if (!pos_.empty()) {
+  if (!pos_.empty() || rest_) {
     s << "\narguments:\n";
     for (const auto& p : pos_) s << "  " << p.name << std::string(p.name.size() < 22 ? 22 - p.name.size() : 1, ' ') << p.help << '\n';
+    if (rest_) s << "  " << rest_name_ << "..." << std::string(rest_name_.size() < 19 ? 19 - rest_name_.size() : 1, ' ') << rest_help_ << '\n';
   }
   s << "\noptions:\n";
   for (const auto& o : opts_) {

@@ -20,6 +20,8 @@ public:
 
   /// Positional argument (in declaration order).
   Args& positional(const std::string& name, const std::string& help, std::string* target, bool required = true);
+  /// All remaining positional arguments (one or more), after the others.
+  Args& positionals(const std::string& name, const std::string& help, std::vector<std::string>* target);
   /// --name VALUE options; the current value of *target is shown as the default.
   Args& option(const std::string& name, const std::string& metavar, const std::string& help, std::string* target);
   Args& option(const std::string& name, const std::string& metavar, const std::string& help, double* target);
@@ -46,6 +48,8 @@ private:
   std::string command_, summary_;
   std::vector<Opt> opts_;
   std::vector<Pos> pos_;
+  std::string rest_name_, rest_help_;
+  std::vector<std::string>* rest_ = nullptr;
   std::vector<std::string> given_;
 };
 

@@ -32,12 +32,16 @@ void onSignal(int) { g_stop = 1; }
 std::unique_ptr<tracking::RgbWeightProvider> makeWeightProvider(const std::string& spec, double default_w) {
   if (spec.empty()) return std::make_unique<tracking::ConstantRgbWeight>(default_w);
   if (spec == "predictions") return std::make_unique<tracking::PredictedRgbWeight>(default_w, default_w);
+  if (spec == "learned" || spec.rfind("learned:", 0) == 0) {
+    const std::filesystem::path file = spec == "learned" ? defaultWeightModel() : std::filesystem::path(spec.substr(8));
+    return std::make_unique<tracking::LearnedRgbWeight>(tracking::readRgbWeightModel(file), file.string());
+  }
   if (spec.rfind("const:", 0) == 0) {
     const double w = parseNumber("--rgb-weight", spec.substr(6));
     if (w < 0) throw UsageError("--rgb-weight: the weight must be non-negative");
     return std::make_unique<tracking::ConstantRgbWeight>(w);
   }
-  throw UsageError("--rgb-weight: expected const:VALUE or predictions, got '" + spec + "'");
+  throw UsageError("--rgb-weight: expected const:VALUE, predictions, learned or learned:FILE, got '" + spec + "'");
 }
 
 std::unique_ptr<semantics::InstanceSegmenter> makeSegmenter(const std::string& spec, const io::Sequence& seq,
@@ -107,7 +111,9 @@ int cmdRun(const ArgList& argv) {
       .option("--print-config", "print every parameter with its value as JSON and exit", &print_config)
       .option("--describe-config", "print every parameter with its default and meaning, and exit", &describe)
       .option("--threads", "N", "OpenMP threads (0 = all cores)", &threads)
-      .option("--rgb-weight", "const:W|predictions", "photometric weight source (default: const, pipeline.rgb_weight)", &rgb_weight)
+      .option("--rgb-weight", "const:W|predictions|learned[:FILE]",
+              "photometric weight: constant (default pipeline.rgb_weight), the predictions' \"weight\" times\n"
+              "pipeline.rgb_weight, or a learned model (default: the shipped models/rgb_weight.json)", &rgb_weight)
       .option("--predictions", "DIR", "predictions folder (default SEQUENCE/predictions)", &predictions)
       .option("--detections", "predictions|simulated|none",
               "instance detections: the predictions folder (default when it exists), the simulated detector on\n"

@@ -7,7 +7,8 @@
 namespace instamap::cli {
 
 int cmdSynth(const ArgList& argv) {
-  std::string out, noise = "kinect";
+  std::string out, noise = "kinect", stretches;
+  double start_angle = synth::CameraPathConfig{}.start_angle;
   int frames = 300, seed = 1, width = 640, height = 480;
   Args a("synth", "Render the built-in furnished room along a hand-held camera path as a TUM RGB-D\n"
                   "sequence with ground-truth poses, instance labels, object models and simulated\n"
@@ -17,7 +18,10 @@ int cmdSynth(const ArgList& argv) {
       .option("--seed", "S", "seed of the sensor noise and the simulated detector", &seed)
       .option("--noise", "kinect|none", "sensor noise model", &noise)
       .option("--width", "W", "image width (intrinsics scale with it)", &width)
-      .option("--height", "H", "image height", &height);
+      .option("--height", "H", "image height", &height)
+      .option("--stretches", "KINDS", "hard photometric stretches, comma-separated: exposure,blur,low-texture\n"
+              "(about a third of 20-frame blocks; listed in stretches.txt)", &stretches)
+      .option("--start-angle", "RAD", "azimuth of the camera orbit at frame 0", &start_angle);
   if (!a.parse(argv)) return 0;
   if (noise != "kinect" && noise != "none") throw UsageError("--noise: expected kinect or none, got '" + noise + "'");
   if (frames < 1) throw UsageError("--frames: must be at least 1");
@@ -28,6 +32,17 @@ int cmdSynth(const ArgList& argv) {
   cfg.noise = noise == "kinect";
   cfg.width = width;
   cfg.height = height;
+  cfg.path.start_angle = start_angle;
+  std::size_t pos = 0;
+  while (!stretches.empty() && pos <= stretches.size()) {
+    const std::size_t end = std::min(stretches.find(',', pos), stretches.size());
+    const std::string k = stretches.substr(pos, end - pos);
+    if (k == "exposure") cfg.stretches.exposure = true;
+    else if (k == "blur") cfg.stretches.blur = true;
+    else if (k == "low-texture") cfg.stretches.low_texture = true;
+    else throw UsageError("--stretches: expected exposure, blur or low-texture, got '" + k + "'");
+    pos = end + 1;
+  }
   const auto s = synth::writeSyntheticSequence(out, cfg);
   std::cout << "synthetic sequence: " << s.dir.string() << "\n  frames " << s.frames << " (" << width << "x" << height
             << ", noise " << noise << ", seed " << seed << ")\n  objects " << s.objects << ", simulated detections "

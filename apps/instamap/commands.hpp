@@ -1,6 +1,7 @@
 #pragma once
 // The subcommands of the instamap CLI. Each takes the arguments after its
 // name and returns the process exit status; errors are thrown.
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -8,9 +9,13 @@ namespace instamap::cli {
 
 using ArgList = std::vector<std::string>;
 
+/// The shipped learned-weight model: installed share/instamap/models, else the source tree's.
+std::filesystem::path defaultWeightModel();
+
 int cmdSynth(const ArgList& args);
 int cmdEval(const ArgList& args);
 int cmdDemo(const ArgList& args);
 int cmdRun(const ArgList& args);
+int cmdTrainWeight(const ArgList& args);
 
 }  // namespace instamap::cli

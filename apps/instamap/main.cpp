@@ -22,14 +22,15 @@ const Command kCommands[] = {
     {"demo", "synthesise the built-in scene, map it and evaluate the result", instamap::cli::cmdDemo},
     {"run", "track and map an RGB-D sequence", instamap::cli::cmdRun},
     {"synth", "render a synthetic RGB-D sequence with ground truth and predictions", instamap::cli::cmdSynth},
-    {"eval", "evaluate results: 'eval ate', 'eval rpe'", instamap::cli::cmdEval},
+    {"eval", "evaluate results: 'eval ate', 'eval rpe', 'eval iou', 'eval recon'", instamap::cli::cmdEval},
+    {"train-weight", "train the learned photometric weight on sequences with ground truth", instamap::cli::cmdTrainWeight},
 };
 
 void usage(std::ostream& os) {
   os << "usage: instamap <command> [arguments] [--help]\n\ninstance-aware semantic 3D mapping from RGB-D video\n\ncommands:\n";
   for (const auto& c : kCommands) {
     const std::string n = c.name;
-    os << "  " << n << std::string(10 - n.size(), ' ') << c.summary << '\n';
+    os << "  " << n << std::string(n.size() < 14 ? 14 - n.size() : 1, ' ') << c.summary << '\n';
   }
 }
 

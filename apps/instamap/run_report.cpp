@@ -18,6 +18,7 @@ long peakRssBytes() {
 
 void RunReport::add(const pipeline::FrameResult& r) {
   times_.push_back(r.times);
+  w_rgb_.push_back(r.w_rgb);
   if (r.lost) lost_.emplace_back(r.index, r.lost_reason);
   if (r.predicted_from_unstable) ++fallback_predictions_;
   detections_ += static_cast<std::size_t>(r.semantics.detections);
@@ -81,11 +82,11 @@ double RunReport::totalSeconds() const {
 void RunReport::writeFrameTimes(const std::filesystem::path& csv) const {
   std::ofstream out(csv, std::ios::trunc);
   if (!out) throw InputError(csv, "cannot open for writing");
-  out << "frame,preprocess_ms,predict_ms,track_ms,fuse_ms,semantics_ms,total_ms\n";
+  out << "frame,preprocess_ms,predict_ms,track_ms,fuse_ms,semantics_ms,total_ms,w_rgb\n";
   for (std::size_t i = 0; i < times_.size(); ++i) {
     const auto& t = times_[i];
     out << i << ',' << t.preprocess << ',' << t.predict << ',' << t.track << ',' << t.fuse << ',' << t.semantics << ','
-        << t.total << '\n';
+        << t.total << ',' << w_rgb_[i] << '\n';
   }
   if (!out) throw InputError(csv, "write failed");
 }

@@ -29,6 +29,7 @@ public:
 
 private:
   std::vector<pipeline::StageTimes> times_;
+  std::vector<double> w_rgb_;
   std::vector<std::pair<int, std::string>> lost_;
   std::size_t fallback_predictions_ = 0;
   std::vector<double> detection_input_ms_;

@@ -39,8 +39,15 @@ FrameResult Mapper::process(const cv::Mat& rgb, const cv::Mat& depth, std::optio
   r.index = frame_;
   const auto t0 = Clock::now();
   const preprocess::FramePyramid frame = preprocessor_.process(rgb, depth);
+  // Every frame goes to the weight provider (a learned one tracks changes between frames).
+  tracking::WeightContext ctx;
+  ctx.frame_index = static_cast<std::size_t>(frame_);
+  ctx.rgb = &rgb;
+  ctx.depth = &depth;
+  ctx.predicted_weight = predicted_weight;
+  r.w_rgb = rgb_weight_->weight(ctx);
   const auto t1 = Clock::now();
-  r.times.preprocess = ms(t0, t1);
+  r.times.preprocess = ms(t0, t1);  // including the weight's image features
 
   if (frame_ > 0) {
     // Model prediction at the last pose (stable, active surfels).
@@ -51,11 +58,6 @@ FrameResult Mapper::process(const cv::Mat& rgb, const cv::Mat& depth, std::optio
     }
     const auto t2 = Clock::now();
     r.times.predict = ms(t1, t2);
-    tracking::WeightContext ctx;
-    ctx.frame_index = static_cast<std::size_t>(frame_);
-    ctx.rgb = &rgb;
-    ctx.predicted_weight = predicted_weight;
-    r.w_rgb = rgb_weight_->weight(ctx);
     const Pose guess = config_.pipeline.constant_velocity ? orthonormalized(pose_ * motion_) : pose_;
     r.track = tracker_.track(frame, model, guess, r.w_rgb);
     r.lost = r.track.lost;

@@ -65,6 +65,7 @@ SynthSummary writeSyntheticSequence(const fs::path& out, const SynthConfig& cfg)
   rc.noise = cfg.noise;
   rc.kinect = cfg.kinect;
 
+  const std::vector<Stretch> plan = planStretches(cfg.frames, cfg.stretches, cfg.seed);
   std::vector<Pose> poses(static_cast<std::size_t>(cfg.frames));
   std::vector<int> detections(static_cast<std::size_t>(cfg.frames), 0);
   std::vector<std::string> stamps(static_cast<std::size_t>(cfg.frames));
@@ -79,7 +80,8 @@ SynthSummary writeSyntheticSequence(const fs::path& out, const SynthConfig& cfg)
   for (int i = 0; i < cfg.frames; ++i) {
     try {
       const auto idx = static_cast<std::size_t>(i);
-      const RenderedFrame f = render(scene, poses[idx], rc, mixSeed(cfg.seed, static_cast<std::uint64_t>(i), 1));
+      RenderedFrame f = render(scene, poses[idx], rc, mixSeed(cfg.seed, static_cast<std::uint64_t>(i), 1));
+      applyStretch(f.rgb, plan[idx], mixSeed(cfg.seed, static_cast<std::uint64_t>(i), 3));
       const std::string& stem = stamps[idx];
       writePng(out / "rgb" / (stem + ".png"), f.rgb);
       writePng(out / "depth" / (stem + ".png"), f.depth);
@@ -111,6 +113,11 @@ SynthSummary writeSyntheticSequence(const fs::path& out, const SynthConfig& cfg)
   table.set("classes", classes);
   table.set("instances", instances);
   json::writeFile(out / "instances.json", table);
+  if (cfg.stretches.any()) {
+    auto st = openText(out / "stretches.txt");
+    st << "# frame kind (hard photometric stretches; none = unchanged)\n";
+    for (int i = 0; i < cfg.frames; ++i) st << i << ' ' << stretchName(plan[static_cast<std::size_t>(i)]) << '\n';
+  }
   {
     auto cam = openText(out / "camera.txt");
     cam.precision(10);

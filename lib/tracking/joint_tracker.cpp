@@ -37,7 +37,7 @@ inline bool bilinear(const cv::Mat& img, double x, double y, double& out) {
 void JointTracker::buildSystem(const preprocess::Level& live, const map::ModelLevel& model, const Pose& model_pose,
                                const Pose& T, double w_rgb, double rgb_sigma, Eigen::Matrix<double, 6, 6>& A,
                                Eigen::Matrix<double, 6, 1>& b, std::size_t& icp_n, std::size_t& rgb_n, double& icp_sq,
-                               double& rgb_sq) const {
+                               double& rgb_sq, double w_icp) const {
   const Eigen::Matrix3d R = T.linear();
   const Eigen::Vector3d t = T.translation();
   const Eigen::Matrix3d R_cw = model_pose.linear().transpose();
@@ -78,7 +78,7 @@ void JointTracker::buildSystem(const preprocess::Level& live, const map::ModelLe
         if ((p - vmd).squaredNorm() < max_d2 && nlw.dot(nmd) > min_cos) {
           Jacobian J;
           const double r = icpResidual(p, vmd, nmd, J);
-          accumulate(acc, J, r, 1.0);
+          if (w_icp > 0.0) accumulate(acc, J, r, w_icp);
           acc[27] += r * r;
           acc[29] += 1;
         }
@@ -118,7 +118,7 @@ void JointTracker::buildSystem(const preprocess::Level& live, const map::ModelLe
 }
 
 TrackResult JointTracker::track(const preprocess::FramePyramid& live, const map::RenderedModel& model,
-                                const Pose& guess, double w_rgb) const {
+                                const Pose& guess, double w_rgb, double w_icp) const {
   TrackResult res;
   Pose T = guess;
   double sigma = config_.rgb_initial_sigma;
@@ -129,9 +129,9 @@ TrackResult JointTracker::track(const preprocess::FramePyramid& live, const map:
     for (int it = 0; it < config_.iterations[L]; ++it) {
       Eigen::Matrix<double, 6, 6> A;
       Eigen::Matrix<double, 6, 1> b;
-      buildSystem(live.levels[L], model.levels[L], model.pose, T, w_rgb, sigma, A, b, icp_n, rgb_n, icp_sq, rgb_sq);
+      buildSystem(live.levels[L], model.levels[L], model.pose, T, w_rgb, sigma, A, b, icp_n, rgb_n, icp_sq, rgb_sq, w_icp);
       ++res.iterations;
-      if (icp_n + rgb_n < 12) break;  // nothing to align at this level
+      if ((w_icp > 0.0 ? icp_n : 0) + rgb_n < 12) break;  // nothing to align at this level
       // Robust scale from the RMS of this iteration's residuals (not from their count).
       if (rgb_n > 0) sigma = std::max(1e-3, std::sqrt(rgb_sq / static_cast<double>(rgb_n)));
       const Eigen::LDLT<Eigen::Matrix<double, 6, 6>> ldlt(A);

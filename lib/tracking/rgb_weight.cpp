@@ -1,6 +1,10 @@
 #include "instamap/tracking/rgb_weight.hpp"
 
+#include <cmath>
 #include <sstream>
+
+#include "instamap/core/error.hpp"
+#include "instamap/learn/logistic_regression.hpp"
 
 namespace instamap::tracking {
 
@@ -13,6 +17,96 @@ std::string ConstantRgbWeight::describe() const {
 std::string PredictedRgbWeight::describe() const {
   std::ostringstream s;
   s << "predictions (w_max " << w_max_ << ", fallback " << fallback_ << ")";
+  return s.str();
+}
+
+double RgbWeightModel::probability(const std::vector<double>& f) const {
+  double z = intercept;
+  for (std::size_t i = 0; i < coefficients.size(); ++i) z += coefficients[i] * (f[i] - mean[i]) / scale[i];
+  return learn::sigmoid(z);
+}
+
+namespace {
+
+std::vector<double> numbers(const json::Value& v, const std::filesystem::path& file, const char* key, std::size_t n) {
+  std::vector<double> out;
+  for (const auto& x : v.at(key).asArray()) {
+    const double d = x.asNumber();
+    if (!std::isfinite(d)) throw InputError(file, std::string("'") + key + "' has a non-finite value");
+    out.push_back(d);
+  }
+  if (out.size() != n) {
+    throw InputError(file, std::string("'") + key + "' has " + std::to_string(out.size()) + " values for " +
+                               std::to_string(n) + " features");
+  }
+  return out;
+}
+
+}  // namespace
+
+RgbWeightModel readRgbWeightModel(const std::filesystem::path& file) {
+  const json::Value doc = json::parseFile(file);
+  RgbWeightModel m;
+  try {
+    for (const auto& f : doc.at("features").asArray()) m.features.push_back(f.asString());
+    if (m.features != rgbFeatureNames()) {
+      throw InputError(file, "'features' differ from this version's (" + std::to_string(rgbFeatureNames().size()) +
+                                 " features starting " + rgbFeatureNames().front() + ")");
+    }
+    const std::size_t n = m.features.size();
+    m.mean = numbers(doc, file, "mean", n);
+    m.scale = numbers(doc, file, "scale", n);
+    m.coefficients = numbers(doc, file, "coefficients", n);
+    for (double s : m.scale)
+      if (!(s > 0)) throw InputError(file, "'scale' values must be positive");
+    m.intercept = doc.at("intercept").asNumber();
+    m.w_max = doc.at("w_max").asNumber();
+    if (!std::isfinite(m.intercept) || !(m.w_max >= 0) || !std::isfinite(m.w_max))
+      throw InputError(file, "'intercept' must be finite and 'w_max' non-negative");
+    if (const json::Value* t = doc.find("training")) m.training = *t;
+  } catch (const InputError&) {
+    throw;
+  } catch (const std::runtime_error& e) {
+    throw InputError(file, e.what());
+  }
+  return m;
+}
+
+json::Value rgbWeightModelToJson(const RgbWeightModel& m) {
+  auto arr = [](const std::vector<double>& v) {
+    json::Array a;
+    for (double x : v) a.emplace_back(x);
+    return json::Value(a);
+  };
+  json::Value doc;
+  doc.set("model", "logistic regression on standardised features; w_rgb = sigmoid(intercept + coefficients . (x - mean) / scale) * w_max");
+  json::Array names;
+  for (const auto& f : m.features) names.emplace_back(f);
+  doc.set("features", names);
+  doc.set("mean", arr(m.mean));
+  doc.set("scale", arr(m.scale));
+  doc.set("coefficients", arr(m.coefficients));
+  doc.set("intercept", m.intercept);
+  doc.set("w_max", m.w_max);
+  if (!m.training.isNull()) doc.set("training", m.training);
+  return doc;
+}
+
+LearnedRgbWeight::LearnedRgbWeight(RgbWeightModel model, std::string source)
+    : model_(std::move(model)), source_(std::move(source)) {}
+
+double LearnedRgbWeight::weight(const WeightContext& c) {
+  if (!c.rgb) return 0.0;
+  const std::vector<double> base = frameFeatures(*c.rgb, c.depth ? *c.depth : cv::Mat());
+  const std::vector<double> f = withChanges(base, previous_);
+  previous_ = base;
+  last_p_ = model_.probability(f);
+  return last_p_ * model_.w_max;
+}
+
+std::string LearnedRgbWeight::describe() const {
+  std::ostringstream s;
+  s << "learned:" << source_ << " (w_max " << model_.w_max << ")";
   return s.str();
 }
 

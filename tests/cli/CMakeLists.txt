@@ -60,8 +60,8 @@ cli_test(run_missing_sequence EXIT 1 STDERR "nowhere: sequence folder not found"
 cli_test(run_no_out EXIT 2 STDERR "missing --out" FIXTURES synth CMD run ${W}/seq)
 cli_test(run_bad_intrinsics EXIT 1 STDERR "--intrinsics: bad intrinsics" FIXTURES synth
          CMD run ${W}/seq --out ${W}/x --intrinsics 0,1,2,3)
-cli_test(run_bad_weight EXIT 2 STDERR "--rgb-weight: expected const:VALUE or predictions" FIXTURES synth
-         CMD run ${W}/seq --out ${W}/x --rgb-weight learned)
+cli_test(run_bad_weight EXIT 2 STDERR "--rgb-weight: expected const:VALUE, predictions, learned or learned:FILE" FIXTURES synth
+         CMD run ${W}/seq --out ${W}/x --rgb-weight guessed)
 cli_test(run_bad_config EXIT 1 STDERR "nothere.json: file not found" CMD run --print-config --config ${W}/nothere.json)
 
 set(D ${INSTAMAP_DATA_DIR}/tum_groundtruth_only)
@@ -104,3 +104,21 @@ add_test(NAME cli.export_maskrcnn
          COMMAND ${CMAKE_COMMAND} -DPYTHON=${INSTAMAP_PYTHON} -DSCRIPT=${PROJECT_SOURCE_DIR}/scripts/export_maskrcnn.py
                  -DCLI=${CLI} -DWORK=${W}/exporter -P ${CMAKE_CURRENT_SOURCE_DIR}/run_exporter.cmake)
 set_tests_properties(cli.export_maskrcnn PROPERTIES LABELS "unit;python" TIMEOUT 300)
+
+# The learned photometric weight: train on a small sequence with hard stretches, then map with it.
+cli_test(synth_hard EXIT 0 STDOUT "frames 100" SETUP synth_hard
+         CMD synth ${W}/hard --frames 100 --width 160 --height 120 --seed 3 --stretches exposure,blur,low-texture)
+cli_test(train_weight EXIT 0 STDOUT "class balance: [0-9]+ of 99 frames.*cross-validation: accuracy 0\\.[0-9]+, ROC AUC"
+         FIXTURES synth_hard SETUP trained CMD train-weight ${W}/hard --out ${W}/weight.json --folds 3 --quiet)
+cli_test(run_learned EXIT 0 STDOUT "frames 100 \\(lost 0\\)" FIXTURES synth_hard trained
+         CMD run ${W}/hard --out ${W}/run_learned --rgb-weight learned:${W}/weight.json --detections none --threads 2)
+cli_test(run_learned_default EXIT 0 STDOUT "frames 5 \\(lost 0\\)" FIXTURES synth
+         CMD run ${W}/seq --out ${W}/run_learned_default --rgb-weight learned --detections none --threads 2)
+cli_test(run_learned_missing EXIT 1 STDERR "nothere.json: file not found" FIXTURES synth
+         CMD run ${W}/seq --out ${W}/x --rgb-weight learned:${W}/nothere.json)
+cli_test(train_weight_one_class EXIT 1 STDERR "training needs both" FIXTURES synth
+         CMD train-weight ${W}/seq --out ${W}/x.json --quiet --max-translation 100 --max-rotation 100)
+cli_test(train_weight_no_out EXIT 2 STDERR "missing --out" FIXTURES synth CMD train-weight ${W}/seq)
+cli_test(synth_bad_stretch EXIT 2 STDERR "--stretches: expected exposure, blur or low-texture, got 'fog'"
+         CMD synth ${W}/x --stretches blur,fog)
+cli_test(help_train_weight EXIT 0 STDOUT "usage: instamap train-weight SEQUENCE\\.\\.\\." CMD train-weight --help)

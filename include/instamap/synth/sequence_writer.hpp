@@ -7,6 +7,7 @@
 
 #include "instamap/synth/camera_path.hpp"
 #include "instamap/synth/detector_sim.hpp"
+#include "instamap/synth/photometric_stretches.hpp"
 #include "instamap/synth/renderer.hpp"
 
 namespace instamap::synth {
@@ -23,6 +24,7 @@ struct SynthConfig {
   CameraPathConfig path;
   DetectorSimConfig detector;
   KinectNoiseConfig kinect;
+  StretchConfig stretches;      ///< hard photometric stretches (off by default); listed in stretches.txt
 };
 
 struct SynthSummary {

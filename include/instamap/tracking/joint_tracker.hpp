@@ -39,15 +39,17 @@ public:
   explicit JointTracker(const TrackerConfig& config = {}) : config_(config) {}
 
   /// Aligns `live` to `model` starting from `guess` (camera-to-world).
+  /// w_icp = 0 tracks with the photometric term only (ICP pairs are still
+  /// counted for the lost-frame test); training of the learned weight uses it.
   TrackResult track(const preprocess::FramePyramid& live, const map::RenderedModel& model, const Pose& guess,
-                    double w_rgb) const;
+                    double w_rgb, double w_icp = 1.0) const;
 
   /// One Gauss-Newton system at one level (exposed for tests and benchmarks):
   /// fills A (6x6) and b (6) with sum w J^T J and -sum w J^T r.
   void buildSystem(const preprocess::Level& live, const map::ModelLevel& model, const Pose& model_pose,
                    const Pose& estimate, double w_rgb, double rgb_sigma, Eigen::Matrix<double, 6, 6>& A,
                    Eigen::Matrix<double, 6, 1>& b, std::size_t& icp_n, std::size_t& rgb_n, double& icp_sq,
-                   double& rgb_sq) const;
+                   double& rgb_sq, double w_icp = 1.0) const;
 
   const TrackerConfig& config() const { return config_; }
 

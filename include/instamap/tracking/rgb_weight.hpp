@@ -4,13 +4,20 @@
 #include <optional>
 #include <string>
 
+#include <filesystem>
+#include <vector>
+
 #include <opencv2/core.hpp>
+
+#include "instamap/tracking/rgb_features.hpp"
+#include "instamap/util/json.hpp"
 
 namespace instamap::tracking {
 
 struct WeightContext {
   std::size_t frame_index = 0;
-  const cv::Mat* rgb = nullptr;           ///< the live colour image
+  const cv::Mat* rgb = nullptr;           ///< the live colour image (CV_8UC3)
+  const cv::Mat* depth = nullptr;         ///< the live depth image (CV_16UC1), may be null
   std::optional<double> predicted_weight;  ///< "weight" of the frame's predictions file
 };
 
@@ -44,6 +51,39 @@ public:
 
 private:
   double w_max_, fallback_;
+};
+
+/// The learned weight's model file (JSON): logistic regression on
+/// standardised features, w_rgb = p * w_max.
+struct RgbWeightModel {
+  std::vector<std::string> features;  ///< must equal rgbFeatureNames()
+  std::vector<double> mean, scale, coefficients;
+  double intercept = 0.0;
+  double w_max = 0.01;
+  json::Value training;  ///< how it was trained (free-form summary)
+  /// p(photometry helps | features) for a full feature vector.
+  double probability(const std::vector<double>& features) const;
+};
+
+/// Reads and validates a model file (names, lengths, finite values, w_max >= 0).
+/// Throws InputError naming the file.
+RgbWeightModel readRgbWeightModel(const std::filesystem::path& file);
+json::Value rgbWeightModelToJson(const RgbWeightModel& model);
+
+/// w_rgb = p * w_max with p from the model on this frame's features (and
+/// their change from the previous frame seen by this provider).
+class LearnedRgbWeight : public RgbWeightProvider {
+public:
+  LearnedRgbWeight(RgbWeightModel model, std::string source);
+  double weight(const WeightContext& c) override;
+  std::string describe() const override;
+  double lastProbability() const { return last_p_; }
+
+private:
+  RgbWeightModel model_;
+  std::string source_;
+  std::vector<double> previous_;
+  double last_p_ = 0.0;
 };
 
 }  // namespace instamap::tracking
