@@ -1,4 +1,5 @@
 #include <cstdio>
+#include <fstream>
 #include <iostream>
 #include <sstream>
 
@@ -29,7 +30,7 @@ std::filesystem::path defaultWeightModel() {
 
 int cmdTrainWeight(const ArgList& argv) {
   std::vector<std::string> sequences;
-  std::string out, gt_name = "groundtruth.txt";
+  std::string out, gt_name = "groundtruth.txt", labels_csv;
   double max_t = 0.01, max_r = 1.0, l2 = 1.0, w_max = -1.0;
   int folds = 5, seed = 1, threads = 0;
   bool quiet = false;
@@ -48,6 +49,7 @@ int cmdTrainWeight(const ArgList& argv) {
       .option("--seed", "S", "seed of the fold assignment", &seed)
       .option("--w-max", "W", "w_rgb at p = 1 (default pipeline.rgb_weight)", &w_max)
       .option("--groundtruth", "NAME", "ground-truth file inside each sequence", &gt_name)
+      .option("--labels", "FILE.csv", "also write every frame's label, pose errors and features", &labels_csv)
       .option("--threads", "N", "OpenMP threads (0 = all cores)", &threads)
       .option("--quiet", "no progress output", &quiet);
   if (!a.parse(argv)) return 0;
@@ -68,6 +70,14 @@ int cmdTrainWeight(const ArgList& argv) {
   std::vector<int> labels;
   json::Array per_sequence;
   const bool progress = !quiet && isatty(STDERR_FILENO);
+  std::ofstream csv;
+  if (!labels_csv.empty()) {
+    csv.open(labels_csv, std::ios::trunc);
+    if (!csv) throw InputError(std::filesystem::path(labels_csv), "cannot open for writing");
+    csv << "sequence,frame,label,lost,translation_error_m,rotation_error_deg";
+    for (const auto& n : tracking::rgbFeatureNames()) csv << ',' << n;
+    csv << '\n';
+  }
   for (const auto& dir : sequences) {
     const io::Sequence seq = io::Sequence::open(dir);
     const std::filesystem::path gt_file = seq.dir() / gt_name;
@@ -78,6 +88,12 @@ int cmdTrainWeight(const ArgList& argv) {
     if (progress) std::fprintf(stderr, "\n");
     std::size_t pos = 0;
     for (const auto& f : frames) {
+      if (csv.is_open()) {
+        csv << std::filesystem::path(dir).filename().string() << ',' << f.index << ',' << f.label << ',' << f.lost << ','
+            << f.translation_error << ',' << f.rotation_error_deg;
+        for (double x : f.features) csv << ',' << x;
+        csv << '\n';
+      }
       rows.push_back(f.features);
       labels.push_back(f.label);
       pos += static_cast<std::size_t>(f.label);
