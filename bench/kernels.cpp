@@ -14,6 +14,10 @@
 #include "instamap/synth/renderer.hpp"
 #include "instamap/synth/sequence_writer.hpp"
 #include "instamap/tracking/joint_tracker.hpp"
+#include "instamap/tracking/rgb_features.hpp"
+#include "instamap/synth/detector_sim.hpp"
+#include "instamap/semantics/boundary_refinement.hpp"
+#include "instamap/semantics/instance_fusion.hpp"
 
 using namespace instamap;
 
@@ -106,6 +110,33 @@ void BM_Fusion(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_Fusion)->Unit(benchmark::kMillisecond);
+
+void BM_RgbWeightFeatures(benchmark::State& state) {
+  auto& f = fixture();
+  for (auto _ : state) benchmark::DoNotOptimize(tracking::frameFeatures(f.raw.rgb, f.raw.depth));
+}
+BENCHMARK(BM_RgbWeightFeatures)->Unit(benchmark::kMillisecond);
+
+/// Association, per-pixel semantics and boundary refinement for the frame's
+/// simulated detections (the semantic work a frame adds besides fusion).
+void BM_Semantics(benchmark::State& state) {
+  auto& f = fixture();
+  const synth::Scene scene = synth::makeDefaultScene();
+  const auto det = synth::simulateDetections(f.raw.labels, scene.instance_class, scene.classes, {}, 3);
+  const auto index = f.renderer.renderPoints(f.surfels, f.pose, map::SurfelFilter::Active, 11);
+  const semantics::InstanceFusion fusion;
+  const semantics::BoundaryRefiner refiner;
+  for (auto _ : state) {
+    state.PauseTiming();
+    map::SurfelMap copy = f.surfels;
+    semantics::InstanceTable table;
+    state.ResumeTiming();
+    const auto r = fusion.apply(det, semantics::labelIndexMap(copy, index), 11, table);
+    benchmark::DoNotOptimize(refiner.apply(copy, index, r.pixels));
+  }
+  state.counters["detections"] = static_cast<double>(det.instances.size());
+}
+BENCHMARK(BM_Semantics)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

@@ -7,6 +7,7 @@ add_library(instamap
   io/trajectory_io.cpp
   io/predictions.cpp
   io/ply.cpp
+  io/ply_header.cpp
   eval/trajectory_metrics.cpp
   eval/trajectory_plot.cpp
   eval/segmentation_iou.cpp

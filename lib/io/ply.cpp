@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "instamap/core/error.hpp"
+#include "ply_header.hpp"
 
 namespace instamap::io {
 
@@ -23,39 +24,13 @@ void writeMeshPly(const std::filesystem::path& file, const TriangleMesh& mesh) {
 TriangleMesh readMeshPly(const std::filesystem::path& file) {
   std::ifstream in(file, std::ios::binary);
   if (!in) throw InputError(file, std::filesystem::exists(file) ? "cannot open file" : "file not found");
-  std::string line;
-  std::getline(in, line);
-  if (line.rfind("ply", 0) != 0) throw InputError(file, "not a PLY file");
-  std::size_t nv = 0, nf = 0;
-  bool ascii = false, in_vertex = false;
-  int vertex_props = 0;
-  while (std::getline(in, line)) {
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    std::istringstream ls(line);
-    std::string w;
-    ls >> w;
-    if (w == "format") {
-      std::string f;
-      ls >> f;
-      ascii = f == "ascii";
-      if (!ascii && f != "binary_little_endian") throw InputError(file, "unsupported PLY format " + f);
-    } else if (w == "element") {
-      std::string name;
-      std::size_t n = 0;
-      ls >> name >> n;
-      in_vertex = name == "vertex";
-      if (in_vertex) nv = n;
-      if (name == "face") nf = n;
-    } else if (w == "property" && in_vertex) {
-      std::string type;
-      ls >> type;
-      if (type != "float" && type != "float32") throw InputError(file, "only float vertex properties are supported");
-      ++vertex_props;
-    } else if (w == "end_header") {
-      break;
-    }
-  }
-  if (vertex_props < 3) throw InputError(file, "vertices need x y z");
+  const detail::PlyHeader h = detail::readPlyHeader(in, file);
+  for (const auto& p : h.vertex)
+    if (p.type != "float" && p.type != "float32") throw InputError(file, "only float vertex properties are supported");
+  if (h.vertex.size() < 3) throw InputError(file, "vertices need x y z");
+  const bool ascii = h.ascii;
+  const std::size_t nv = h.vertices, nf = h.faces;
+  const int vertex_props = static_cast<int>(h.vertex.size());
   TriangleMesh mesh;
   mesh.vertices.resize(nv);
   std::vector<float> row(static_cast<std::size_t>(vertex_props));

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "instamap/core/error.hpp"
+#include "ply_header.hpp"
 
 namespace instamap::io {
 
@@ -50,53 +51,20 @@ std::size_t writeSurfelPly(const std::filesystem::path& file, const map::SurfelM
 
 std::vector<Eigen::Vector3f> readPlyPoints(const std::filesystem::path& file) {
   std::ifstream in(file, std::ios::binary);
-  if (!in) throw InputError(file, "cannot open PLY file");
-  std::string line;
-  if (!std::getline(in, line) || line.rfind("ply", 0) != 0) throw InputError(file, "not a PLY file");
-  bool ascii = false, in_vertex = false;
-  std::size_t n = 0, record = 0;
-  int props = 0, ix = -1, iy = -1, iz = -1;
-  std::vector<std::pair<std::size_t, std::string>> layout;  // (offset, type) per vertex property
-  while (std::getline(in, line)) {
-    std::istringstream ls(line);
-    std::string w;
-    ls >> w;
-    if (w == "format") {
-      std::string f;
-      ls >> f;
-      ascii = f == "ascii";
-      if (!ascii && f != "binary_little_endian") throw InputError(file, "unsupported PLY format " + f);
-    } else if (w == "element") {
-      std::string name;
-      ls >> name;
-      in_vertex = name == "vertex";
-      if (in_vertex) ls >> n;
-    } else if (w == "property" && in_vertex) {
-      std::string type, name;
-      ls >> type >> name;
-      std::size_t size = 0;
-      if (type == "float" || type == "float32" || type == "int" || type == "int32" || type == "uint" || type == "uint32") size = 4;
-      else if (type == "double" || type == "float64") size = 8;
-      else if (type == "uchar" || type == "uint8" || type == "char" || type == "int8") size = 1;
-      else if (type == "short" || type == "ushort" || type == "int16" || type == "uint16") size = 2;
-      else throw InputError(file, "unsupported vertex property type " + type);
-      if (name == "x") ix = props;
-      if (name == "y") iy = props;
-      if (name == "z") iz = props;
-      layout.emplace_back(record, type);
-      record += size;
-      ++props;
-    } else if (w == "end_header") {
-      break;
-    }
-  }
+  if (!in) throw InputError(file, std::filesystem::exists(file) ? "cannot open PLY file" : "file not found");
+  const detail::PlyHeader h = detail::readPlyHeader(in, file);
+  const int ix = h.find("x"), iy = h.find("y"), iz = h.find("z");
   if (ix < 0 || iy < 0 || iz < 0) throw InputError(file, "vertices need x y z");
   auto isFloat = [](const std::string& t) { return t == "float" || t == "float32"; };
   auto isDouble = [](const std::string& t) { return t == "double" || t == "float64"; };
   for (int k : {ix, iy, iz}) {
-    const std::string& t = layout[static_cast<std::size_t>(k)].second;
+    const std::string& t = h.vertex[static_cast<std::size_t>(k)].type;
     if (!isFloat(t) && !isDouble(t)) throw InputError(file, "x y z must be float or double");
   }
+  const bool ascii = h.ascii;
+  const std::size_t n = h.vertices, record = h.vertex_record;
+  const int props = static_cast<int>(h.vertex.size());
+  std::string line;
   std::vector<Eigen::Vector3f> pts(n);
   std::vector<char> row(record);
   std::vector<double> vals(static_cast<std::size_t>(props));
@@ -114,12 +82,12 @@ std::vector<Eigen::Vector3f> readPlyPoints(const std::filesystem::path& file) {
     float xyz[3];
     const int idx[3] = {ix, iy, iz};
     for (int k = 0; k < 3; ++k) {
-      const auto& [off, type] = layout[static_cast<std::size_t>(idx[k])];
-      if (isFloat(type)) {
-        std::memcpy(&xyz[k], row.data() + off, 4);
+      const detail::PlyProperty& p = h.vertex[static_cast<std::size_t>(idx[k])];
+      if (isFloat(p.type)) {
+        std::memcpy(&xyz[k], row.data() + p.offset, 4);
       } else {
         double d;
-        std::memcpy(&d, row.data() + off, 8);
+        std::memcpy(&d, row.data() + p.offset, 8);
         xyz[k] = static_cast<float>(d);
       }
     }

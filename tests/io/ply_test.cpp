@@ -2,6 +2,7 @@
 
 #include "instamap/core/error.hpp"
 #include "instamap/io/ply.hpp"
+#include "instamap/io/surfel_ply.hpp"
 #include "support/test_support.hpp"
 
 using instamap::InputError;
@@ -29,4 +30,26 @@ TEST(Ply, RejectsBrokenFiles) {
                                            "end_header\n0 0 0\n1 1 1\n3 0 1 5\n");
   EXPECT_THROW(instamap::io::readMeshPly(tmp / "b.ply"), InputError);
   EXPECT_THROW(instamap::io::readMeshPly(tmp / "missing.ply"), InputError);
+}
+
+TEST(Ply, PointsFromSurfelMapsAndAsciiClouds) {
+  TempDir tmp;
+  instamap::map::SurfelMap m;
+  instamap::map::Surfel s;
+  s.position = {0.25f, -1.5f, 2.0f};
+  m.add(s);
+  s.position = {1, 2, 3};
+  m.add(s);
+  instamap::io::writeSurfelPly(tmp / "s.ply", m);  // binary, x y z among other properties
+  const auto pts = instamap::io::readPlyPoints(tmp / "s.ply");
+  ASSERT_EQ(pts.size(), 2u);
+  EXPECT_EQ(pts[0], Eigen::Vector3f(0.25f, -1.5f, 2.0f));
+  EXPECT_EQ(pts[1], Eigen::Vector3f(1, 2, 3));
+  instamap::test::writeText(tmp / "a.ply", "ply\nformat ascii 1.0\nelement vertex 1\nproperty uchar red\nproperty double x\n"
+                                           "property double y\nproperty double z\nend_header\n7 0.5 0.25 4\n");
+  EXPECT_EQ(instamap::io::readPlyPoints(tmp / "a.ply").at(0), Eigen::Vector3f(0.5f, 0.25f, 4.0f));
+  instamap::test::writeText(tmp / "b.ply", "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nend_header\n1\n");
+  EXPECT_THROW(instamap::io::readPlyPoints(tmp / "b.ply"), InputError);  // no y z
+  instamap::test::writeText(tmp / "c.ply", "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\n");
+  EXPECT_THROW(instamap::io::readPlyPoints(tmp / "c.ply"), InputError);  // no end_header
 }
