@@ -72,12 +72,7 @@ std::vector<int> writeInstanceOutputs(const std::filesystem::path& out, const pi
   const auto summaries = semantics::summarizeInstances(m, mapper.instances(), mapper.config().semantics.min_observations);
   std::vector<int> ids;
   for (const auto& s : summaries) ids.push_back(s.id);
-  std::vector<char> kept(mapper.instances().size() + 1, 0);
-  for (int id : ids) kept[static_cast<std::size_t>(id)] = 1;
-  auto shown = [&](std::size_t i) {
-    const int id = m.objectInstance(i);
-    return id > 0 && static_cast<std::size_t>(id) < kept.size() && kept[static_cast<std::size_t>(id)] ? id : 0;
-  };
+  const semantics::OutputInstances shown(ids);
   json::writeFile(out / "instances.json", semantics::instancesToJson(summaries, mapper.instances().classes()));
   makeDir(out / "objects");
   for (const auto& s : summaries) {
@@ -85,7 +80,7 @@ std::vector<int> writeInstanceOutputs(const std::filesystem::path& out, const pi
                        [&](std::size_t i) { return m.objectInstance(i) == s.id; });
   }
   io::writeSurfelPly(out / "map_instances.ply", m, {},
-                     [&](std::size_t i) { return semantics::instanceColour(shown(i)); });
+                     [&](std::size_t i) { return semantics::instanceColour(shown(m.objectInstance(i))); });
   return ids;
 }
 
@@ -161,10 +156,8 @@ int cmdRun(const ArgList& argv) {
               << "  detections: " << (segmenter ? segmenter->describe() : std::string("none (geometry only)"))
               << (segmenter && !cfg.semantics.refinement.enabled ? ", boundary refinement off" : "") << '\n';
   }
-  std::error_code ec;
-  std::filesystem::create_directories(out, ec);
-  if (ec) throw InputError(std::filesystem::path(out), "cannot create output folder: " + ec.message());
   const std::filesystem::path out_dir(out);
+  makeDir(out_dir);
   io::TrajectoryWriter traj(out_dir / "trajectory.txt");
   pipeline::Mapper mapper(cfg, seq.camera(), first.rgb.cols, first.rgb.rows, std::move(weight));
   if (segmenter) mapper.enableSemantics();
@@ -210,8 +203,9 @@ int cmdRun(const ArgList& argv) {
     objects = ids.size();
     if (!no_masks) {
       makeDir(out_dir / "masks");
+      const semantics::OutputInstances output(ids);
       for (const auto& [stem, pose] : poses) {
-        const cv::Mat mask = semantics::renderInstanceMask(mapper.renderer(), mapper.map(), pose, mapper.frames(), ids);
+        const cv::Mat mask = semantics::renderInstanceMask(mapper.renderer(), mapper.map(), pose, mapper.frames(), output);
         const auto file = out_dir / "masks" / (stem + ".png");
         if (!cv::imwrite(file.string(), mask)) throw InputError(file, "cannot write mask");
       }

@@ -8,6 +8,7 @@
 #include "instamap/core/error.hpp"
 #include "instamap/io/predictions.hpp"
 #include "instamap/io/sequence.hpp"
+#include "instamap/semantics/instance_fusion.hpp"
 #include "instamap/semantics/segmenter.hpp"
 
 namespace fs = std::filesystem;
@@ -123,7 +124,7 @@ IouResult evaluateIou(const fs::path& sequence, const fs::path& run_dir, const I
   std::vector<FrameCounts> frames;
   std::map<int, int> map_index, gt_index;  // id -> matrix row / column
   cv::Size size;
-  const double cut = std::floor(255.0 * options.mask_threshold);
+  const double cut = semantics::maskByteCut(options.mask_threshold);
   for (std::size_t i = 0; i < seq.size(); ++i) {
     const std::string& stem = seq.info(i).stem;
     const fs::path mask_file = run_dir / "masks" / (stem + ".png");

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 
+#include "instamap/semantics/instance_fusion.hpp"
+
 namespace instamap::semantics {
 namespace {
 
@@ -59,14 +61,7 @@ RefinementStats BoundaryRefiner::apply(map::SurfelMap& map, const map::RenderedM
       if (o != RefineOutcome::Assign) continue;
       int id = nearestLabel(sem.instance, u, v, config_.assign_radius_px);
       if (id == 0) {
-        if (map_labels.empty()) {
-          map_labels.create(index.size(), CV_32S);
-          for (int y = 0; y < index.rows; ++y)
-            for (int x = 0; x < index.cols; ++x) {
-              const int j = index.at<int>(y, x);
-              map_labels.at<int>(y, x) = j < 0 ? 0 : map.objectInstance(static_cast<std::size_t>(j));
-            }
-        }
+        if (map_labels.empty()) map_labels = labelIndexMap(map, index_map);
         id = nearestLabel(map_labels, u, v, config_.assign_radius_px);
       }
       if (id == 0) {

@@ -82,24 +82,24 @@ std::string objectFileName(const InstanceSummary& s) {
   return std::to_string(s.id) + "_" + name + ".ply";
 }
 
-cv::Mat renderInstanceMask(const map::SplatRenderer& renderer, const map::SurfelMap& map, const Pose& pose, int now,
-                           const std::vector<int>& keep) {
-  const map::RenderedModel m = renderer.render(map, pose, map::SurfelFilter::All, now, false);
-  std::vector<char> kept;
-  for (int id : keep) {
-    if (id < 0) continue;
-    if (kept.size() <= static_cast<std::size_t>(id)) kept.resize(static_cast<std::size_t>(id) + 1, 0);
-    kept[static_cast<std::size_t>(id)] = 1;
+OutputInstances::OutputInstances(const std::vector<int>& ids) {
+  for (int id : ids) {
+    if (id <= 0) continue;
+    if (kept_.size() <= static_cast<std::size_t>(id)) kept_.resize(static_cast<std::size_t>(id) + 1, 0);
+    kept_[static_cast<std::size_t>(id)] = 1;
   }
+}
+
+cv::Mat renderInstanceMask(const map::SplatRenderer& renderer, const map::SurfelMap& map, const Pose& pose, int now,
+                           const OutputInstances& output) {
+  const map::RenderedModel m = renderer.render(map, pose, map::SurfelFilter::All, now, false);
   cv::Mat out(m.instance.size(), CV_16UC1);
   for (int v = 0; v < out.rows; ++v) {
     const int* in = m.instance.ptr<int>(v);
     std::uint16_t* o = out.ptr<std::uint16_t>(v);
     for (int u = 0; u < out.cols; ++u) {
-      const int id = in[u];
-      const bool ok = id > 0 && id <= 65535 &&
-                      (keep.empty() || (static_cast<std::size_t>(id) < kept.size() && kept[static_cast<std::size_t>(id)]));
-      o[u] = ok ? static_cast<std::uint16_t>(id) : 0;
+      const int id = output(in[u]);
+      o[u] = id <= 65535 ? static_cast<std::uint16_t>(id) : 0;
     }
   }
   return out;

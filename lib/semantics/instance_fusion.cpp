@@ -25,8 +25,7 @@ map::PixelSemantics pixelSemantics(const std::vector<cv::Mat>& soft_masks, const
   cv::Mat best = cv::Mat::zeros(size, CV_8UC1);
   map::PixelSemantics s;
   s.instance = cv::Mat::zeros(size, CV_32S);
-  // Byte values strictly above 255 * threshold are in the binary mask.
-  const double cut = std::floor(255.0 * mask_threshold);
+  const double cut = maskByteCut(mask_threshold);
   cv::Mat more, above;
   for (std::size_t k = 0; k < soft_masks.size(); ++k) {
     const cv::Mat& m = soft_masks[k];
@@ -46,21 +45,20 @@ InstanceFusionResult InstanceFusion::apply(const FrameSegmentation& seg, const c
                                            InstanceTable& table) const {
   if (!table.setClasses(seg.classes)) throw std::invalid_argument("InstanceFusion: the class list differs from earlier frames'");
   InstanceFusionResult r;
-  const std::size_t n = seg.instances.size();
-  r.instance_of.assign(n, 0);
-  std::vector<cv::Mat> binary, soft;
-  std::vector<std::size_t> used;  // detection index of each binary mask
-  const double cut = std::floor(255.0 * config_.mask_threshold);
-  for (std::size_t k = 0; k < n; ++k) {
+  r.instance_of.assign(seg.instances.size(), 0);
+  // Every detection scoring enough counts for p_object; those with a large
+  // enough binary mask also take part in the association.
+  std::vector<cv::Mat> soft, binary;
+  std::vector<std::size_t> soft_of, used;  // detection index of each soft / binary mask
+  const double cut = maskByteCut(config_.mask_threshold);
+  for (std::size_t k = 0; k < seg.instances.size(); ++k) {
     const io::PredictedInstance& d = seg.instances[k];
     if (d.score < config_.min_score) continue;
     soft.push_back(d.mask);
+    soft_of.push_back(k);
     cv::Mat b;
     cv::threshold(d.mask, b, cut, 255, cv::THRESH_BINARY);
-    if (cv::countNonZero(b) < config_.min_mask_pixels) {
-      r.instance_of[k] = -1;  // counts for p_object, joins no instance
-      continue;
-    }
+    if (cv::countNonZero(b) < config_.min_mask_pixels) continue;
     binary.push_back(std::move(b));
     used.push_back(k);
   }
@@ -77,10 +75,8 @@ InstanceFusionResult InstanceFusion::apply(const FrameSegmentation& seg, const c
     }
   }
   std::vector<int> ids;
-  for (std::size_t k = 0; k < n; ++k)
-    if (seg.instances[k].score >= config_.min_score) ids.push_back(std::max(r.instance_of[k], 0));
+  for (std::size_t k : soft_of) ids.push_back(r.instance_of[k]);
   r.pixels = pixelSemantics(soft, ids, config_.mask_threshold, rendered.size());
-  for (int& id : r.instance_of) id = std::max(id, 0);
   return r;
 }
 

@@ -41,9 +41,27 @@ Eigen::Vector3f instanceColour(int id);
 /// File name of an object's cloud: "<id>_<class>.ply" (class sanitised).
 std::string objectFileName(const InstanceSummary& s);
 
-/// Instance ids (CV_16UC1) of the map rendered as discs from a pose; only
-/// the ids listed in `keep` (all when empty), others become 0.
+/// Which instance ids are output: listed ids map to themselves, every other
+/// id to 0 (background).
+class OutputInstances {
+public:
+  static OutputInstances all() { return OutputInstances(); }
+  explicit OutputInstances(const std::vector<int>& ids);
+  int operator()(int id) const {
+    if (id <= 0) return 0;
+    if (all_) return id;
+    return static_cast<std::size_t>(id) < kept_.size() && kept_[static_cast<std::size_t>(id)] ? id : 0;
+  }
+
+private:
+  OutputInstances() : all_(true) {}
+  bool all_ = false;
+  std::vector<char> kept_;
+};
+
+/// Instance ids (CV_16UC1) of the map rendered as discs from a pose, passed
+/// through `output` (ids above 65535 become 0).
 cv::Mat renderInstanceMask(const map::SplatRenderer& renderer, const map::SurfelMap& map, const Pose& camera_to_world,
-                           int now, const std::vector<int>& keep = {});
+                           int now, const OutputInstances& output = OutputInstances::all());
 
 }  // namespace instamap::semantics

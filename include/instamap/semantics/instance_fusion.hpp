@@ -3,6 +3,7 @@
 /// map's instances (instance_association.hpp), averages their class vectors
 /// into the instance table, and turns the masks into per-pixel semantics for
 /// surfel fusion (instance id of object pixels, non-background probability).
+#include <cmath>
 #include <vector>
 
 #include <opencv2/core.hpp>
@@ -28,9 +29,13 @@ struct InstanceFusionResult {
   int created = 0, matched = 0;
 };
 
-/// Whether a soft-mask byte (round(255 p)) exceeds the probability threshold.
+/// The largest soft-mask byte (round(255 p)) that is not above the
+/// probability threshold: bytes > this value are in the binary mask.
+inline double maskByteCut(double threshold) { return std::floor(255.0 * threshold); }
+
+/// Whether a soft-mask byte exceeds the probability threshold.
 inline bool maskByteAbove(std::uint8_t value, double threshold) {
-  return static_cast<double>(value) > 255.0 * threshold;
+  return static_cast<double>(value) > maskByteCut(threshold);
 }
 
 /// The instance-label map that association compares masks with: each pixel of
