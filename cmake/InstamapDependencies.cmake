@@ -9,6 +9,7 @@ find_package(flann REQUIRED)
 find_package(Ceres REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
+find_package(ZLIB REQUIRED)  # inflating MAT v5 variable headers before matio reads them
 if(INSTAMAP_BUILD_TESTS)
   find_package(GTest REQUIRED)
 endif()

@@ -1,6 +1,10 @@
 add_library(instamap
   core/camera.cpp
   util/json.cpp
+  util/atomic_file.cpp
+  util/input_file.cpp
+  io/run_folder.cpp
+  io/image_file.cpp
   io/tum_list.cpp
   io/camera_config.cpp
   io/sequence.cpp
@@ -49,7 +53,7 @@ target_link_libraries(instamap
           # PCL (kd-tree, ICP) is private: only the reconstruction evaluation uses it.
           pcl_common pcl_kdtree pcl_registration
           # matio reads YCB-Video's meta.mat.
-          PkgConfig::MATIO)
+          PkgConfig::MATIO ZLIB::ZLIB)
 # GCC 12 reports false -Warray-bounds in Eigen's SSE loads of 3-vectors inside
 # PCL's ICP templates (Umeyama); only this file instantiates them.
 set_source_files_properties(eval/reconstruction_error.cpp PROPERTIES COMPILE_OPTIONS "-Wno-array-bounds")

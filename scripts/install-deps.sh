@@ -5,6 +5,7 @@ set -euo pipefail
 packages=(
   g++ cmake ninja-build pkg-config
   libeigen3-dev libopencv-dev libpcl-dev libflann-dev libceres-dev libmatio-dev
+  zlib1g-dev clang
   libgtest-dev libgmock-dev libbenchmark-dev
   python3-torchvision  # tests of scripts/export_maskrcnn.py
 )

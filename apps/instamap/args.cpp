@@ -3,6 +3,9 @@
 #include <algorithm>
 #include <iostream>
 #include <sstream>
+#include <thread>
+
+#include <omp.h>
 
 #include "instamap/io/tum_list.hpp"
 
@@ -12,6 +15,21 @@ double parseNumber(const std::string& option, const std::string& text) {
   double v = 0.0;
   if (!io::parseFiniteDouble(text, v)) throw UsageError(option + ": '" + text + "' is not a finite number");
   return v;
+}
+
+int maxThreads() {
+  const unsigned cores = std::thread::hardware_concurrency();
+  return std::max(64, 4 * static_cast<int>(cores));
+}
+
+void applyThreads(int threads) {
+  if (threads < 0) throw UsageError("--threads: must be 0 (all cores) or a positive count, got " + std::to_string(threads));
+  if (threads > maxThreads()) {
+    throw UsageError("--threads: " + std::to_string(threads) + " is more than the " + std::to_string(maxThreads()) +
+                     " accepted on this machine (" + std::to_string(std::thread::hardware_concurrency()) +
+                     " cores; 0 = all cores)");
+  }
+  if (threads > 0) omp_set_num_threads(threads);
 }
 
 int parseInt(const std::string& option, const std::string& text) {

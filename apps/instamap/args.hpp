@@ -54,6 +54,11 @@ private:
 };
 
 double parseNumber(const std::string& option, const std::string& text);
+/// The largest --threads value accepted: more threads than this only slow
+/// the per-pixel loops down (and libgomp crashes on absurd counts).
+int maxThreads();
+/// Checks --threads (0 = all cores, 1..maxThreads()) and sets OpenMP's count.
+void applyThreads(int threads);
 int parseInt(const std::string& option, const std::string& text);
 
 }  // namespace instamap::cli

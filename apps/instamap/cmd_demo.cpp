@@ -5,6 +5,7 @@
 #include "commands.hpp"
 #include "instamap/eval/trajectory_metrics.hpp"
 #include "instamap/eval/trajectory_plot.hpp"
+#include "instamap/io/run_folder.hpp"
 #include "instamap/io/trajectory_io.hpp"
 #include "instamap/synth/sequence_writer.hpp"
 #include "instamap/util/json.hpp"
@@ -17,10 +18,14 @@ int cmdDemo(const ArgList& argv) {
   Args a("demo", "The main job on the built-in scene: synthesise it (kinect noise), map it with\n"
                  "'instamap run', evaluate the trajectory against the ground truth, print a summary\n"
                  "and write the trajectory plot.");
-  a.option("--work", "DIR", "work folder", &work).option("--frames", "N", "number of frames", &frames);
+  a.option("--work", "DIR", "work folder: new, empty, or an earlier demo's (which is replaced)", &work)
+      .option("--frames", "N", "number of frames", &frames);
   if (!a.parse(argv)) return 0;
   if (frames < 3) throw UsageError("--frames: at least 3 are needed to evaluate a trajectory");
-  const std::filesystem::path dir(work), seq = dir / "synthetic", out = dir / "run";
+  // The demo owns its work folder: an earlier demo's synthetic/ and run/ are
+  // replaced; any other non-empty folder is refused.
+  io::OutputFolder folder = io::OutputFolder::prepare(work, io::demoLayout(), {}, true);
+  const std::filesystem::path dir = folder.dir(), seq = dir / "synthetic", out = dir / "run";
   synth::SynthConfig cfg;
   cfg.frames = frames;
   std::cout << "1/3 synthesising " << frames << " frames into " << seq.string() << '\n';
@@ -30,7 +35,8 @@ int cmdDemo(const ArgList& argv) {
   if (rc != 0) return rc;
   std::cout << "3/3 evaluating\n";
   const auto ate = eval::computeAte(io::readTrajectory(seq / "groundtruth.txt"), io::readTrajectory(out / "trajectory.txt"));
-  eval::plotAte(ate, out / "trajectory.png", "instamap demo");
+  eval::plotAte(ate, dir / "trajectory.png", "instamap demo");
+  folder.finish();
   const auto report = json::parseFile(out / "report.json");
   const auto& t = report.at("time_per_frame_ms");
   const double total_med = t.at("total").at("median").asNumber();
@@ -43,7 +49,7 @@ int cmdDemo(const ArgList& argv) {
   std::printf("  %-28s %.1f ms (%.1f fps)\n", "median time per frame", total_med, 1000.0 / total_med);
   std::printf("  %-28s %.1f ms\n", "median tracking + fusion", t.at("track_plus_fuse").at("median").asNumber());
   std::printf("  %-28s %s\n", "outputs", out.string().c_str());
-  std::printf("  %-28s %s\n", "trajectory plot", (out / "trajectory.png").string().c_str());
+  std::printf("  %-28s %s\n", "trajectory plot", (dir / "trajectory.png").string().c_str());
   return 0;
 }
 

@@ -8,11 +8,21 @@
 #include "instamap/eval/reconstruction_error.hpp"
 #include "instamap/eval/segmentation_iou.hpp"
 #include "instamap/eval/trajectory_plot.hpp"
+#include "instamap/io/run_folder.hpp"
 #include "instamap/io/trajectory_io.hpp"
 #include "instamap/util/json.hpp"
 
 namespace instamap::cli {
 namespace {
+
+/// --json and --plot files may not overwrite an input or land inside an input folder.
+void checkOutputs(const std::vector<std::string>& outputs, const std::vector<std::string>& inputs) {
+  std::vector<std::filesystem::path> in;
+  for (const auto& i : inputs)
+    if (!i.empty()) in.emplace_back(i);
+  for (const auto& o : outputs)
+    if (!o.empty()) io::checkOutputFile(o, in);
+}
 
 Trajectory readNonEmpty(const std::string& file) {
   Trajectory t = io::readTrajectory(file);
@@ -38,6 +48,7 @@ int evalAte(const ArgList& argv) {
   o.max_dt = max_dt;
   o.offset = offset;
   o.scale = scale;
+  checkOutputs({json_out, plot}, {gt, est});
   const Trajectory g = readNonEmpty(gt), e = readNonEmpty(est);
   eval::AteResult r;
   try {
@@ -92,6 +103,7 @@ int evalRpe(const ArgList& argv) {
   o.delta = delta;
   o.offset = offset;
   o.scale = scale;
+  checkOutputs({json_out}, {gt, est});
   const Trajectory g = readNonEmpty(gt), e = readNonEmpty(est);
   eval::RpeResult r;
   try {
@@ -138,6 +150,8 @@ int evalIou(const ArgList& argv) {
   eval::IouOptions o;
   o.predictions = predictions;
   o.min_gt_pixels = static_cast<std::size_t>(min_pixels);
+  const std::filesystem::path run_dir(run);
+  checkOutputs({json_out}, {seq, predictions, (run_dir / "masks").string(), (run_dir / "report.json").string()});
   const eval::IouResult r = eval::evaluateIou(seq, run, o);
   std::printf("mean IoU single-frame: %.3f  map: %.3f  (%zu objects, %zu frames)\n", r.single_frame, r.map,
               r.objects.size(), r.frames);
@@ -189,6 +203,9 @@ int evalRecon(const ArgList& argv) {
   eval::ReconOptions o;
   o.icp = !no_icp;
   o.icp_max_distance = icp_distance;
+  const std::filesystem::path run_dir(run);
+  checkOutputs({json_out}, {models, gt, (run_dir / "objects").string(), (run_dir / "instances.json").string(),
+                            (run_dir / "trajectory.txt").string()});
   const eval::ReconResult r = eval::evaluateReconstruction(run, models, gt, o);
   std::printf("  %-5s %-12s %-10s %-9s %-12s %s\n", "id", "class", "model", "points", "aligned mm", "after ICP mm");
   for (const auto& ob : r.objects) {
@@ -217,7 +234,12 @@ int evalRecon(const ArgList& argv) {
     j.set("unmatched", un);
     json::writeFile(json_out, j);
   }
-  return r.objects.empty() ? 1 : 0;
+  if (r.objects.empty()) {
+    throw InputError(std::filesystem::path(run), "no object matched a model of " + models + " (" +
+                                                     std::to_string(r.unmatched.size()) +
+                                                     " objects, none within reach of a model after the trajectory alignment)");
+  }
+  return 0;
 }
 
 }  // namespace

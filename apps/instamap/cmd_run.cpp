@@ -12,6 +12,8 @@
 #include "commands.hpp"
 #include "instamap/core/error.hpp"
 #include "instamap/io/camera_config.hpp"
+#include "instamap/io/image_file.hpp"
+#include "instamap/io/run_folder.hpp"
 #include "instamap/io/predictions.hpp"
 #include "instamap/io/sequence.hpp"
 #include "instamap/io/surfel_ply.hpp"
@@ -29,10 +31,16 @@ namespace {
 volatile std::sig_atomic_t g_stop = 0;
 void onSignal(int) { g_stop = 1; }
 
+void checkPredictionsFolder(const std::filesystem::path& dir) {
+  if (std::filesystem::is_directory(dir)) return;
+  throw InputError(dir, std::filesystem::exists(dir) ? "is a file, not a predictions folder" : "predictions folder not found");
+}
+
 std::unique_ptr<tracking::RgbWeightProvider> makeWeightProvider(const std::string& spec, double default_w) {
   if (spec.empty()) return std::make_unique<tracking::ConstantRgbWeight>(default_w);
   if (spec == "predictions") return std::make_unique<tracking::PredictedRgbWeight>(default_w, default_w);
   if (spec == "learned" || spec.rfind("learned:", 0) == 0) {
+    if (spec == "learned:") throw UsageError("--rgb-weight learned: needs a model file name (learned:FILE), or use 'learned'");
     const std::filesystem::path file = spec == "learned" ? defaultWeightModel() : std::filesystem::path(spec.substr(8));
     return std::make_unique<tracking::LearnedRgbWeight>(tracking::readRgbWeightModel(file), file.string());
   }
@@ -50,7 +58,7 @@ std::unique_ptr<semantics::InstanceSegmenter> makeSegmenter(const std::string& s
   if (spec == "none") return nullptr;
   if (spec == "simulated") return std::make_unique<semantics::SimulatedSegmenter>(seq.dir(), synth::DetectorSimConfig{}, seed);
   if (spec == "predictions") {
-    if (!std::filesystem::is_directory(pred_dir)) throw InputError(pred_dir, "predictions folder not found");
+    checkPredictionsFolder(pred_dir);
     return std::make_unique<semantics::PredictionsSegmenter>(pred_dir, strict);
   }
   if (spec.empty()) {  // predictions when the folder exists, else geometry only
@@ -91,6 +99,7 @@ int cmdRun(const ArgList& argv) {
   double depth_scale = 0.0;
   int frames = 0, threads = 0;
   bool quiet = false, print_config = false, describe = false, strict = false, no_refine = false, no_masks = false;
+  bool overwrite = false;
   std::string detections;
   int seed = 1;
   Args a("run", "Track and map an RGB-D sequence (TUM layout): writes trajectory.txt (flushed per frame),\n"
@@ -98,7 +107,7 @@ int cmdRun(const ArgList& argv) {
                 "or --detections) it also fuses instances and writes instances.json, objects/*.ply,\n"
                 "map_instances.ply and masks/<stem>.png (instance ids reprojected from the final map).");
   a.positional("SEQUENCE", "sequence folder", &seq_dir, false)
-      .option("--out", "DIR", "output folder (created)", &out)
+      .option("--out", "DIR", "output folder: new, empty, or an earlier run (with --overwrite)", &out)
       .option("--intrinsics", "fx,fy,cx,cy", "camera intrinsics (overrides camera.txt)", &intrinsics)
       .option("--depth-scale", "UNITS", "depth units per metre (overrides camera.txt)", &depth_scale)
       .option("--frames", "N", "process only the first N frames (0 = all)", &frames)
@@ -117,6 +126,7 @@ int cmdRun(const ArgList& argv) {
       .option("--no-refine", "turn boundary refinement off (ablation)", &no_refine)
       .option("--no-masks", "do not write masks/ (reprojected instance masks)", &no_masks)
       .option("--seed", "N", "seed of the simulated detector", &seed)
+      .option("--overwrite", "replace an earlier instamap run in --out (only its own files are removed first)", &overwrite)
       .option("--quiet", "no progress or summary output", &quiet);
   if (!a.parse(argv)) return 0;
   pipeline::MapperConfig cfg;
@@ -132,8 +142,7 @@ int cmdRun(const ArgList& argv) {
   if (seq_dir.empty()) throw UsageError("missing argument SEQUENCE (see --help)");
   if (out.empty()) throw UsageError("missing --out DIR");
   if (frames < 0) throw UsageError("--frames must be non-negative");
-  if (threads < 0) throw UsageError("--threads must be non-negative");
-  if (threads > 0) omp_set_num_threads(threads);
+  applyThreads(threads);
   if (no_refine) cfg.semantics.refinement.enabled = false;
 
   io::SequenceOptions so;
@@ -141,7 +150,7 @@ int cmdRun(const ArgList& argv) {
   if (a.given("--depth-scale")) so.camera.depth_units_per_metre = depth_scale;
   const io::Sequence seq = io::Sequence::open(seq_dir, so);
   const std::filesystem::path pred_dir = predictions.empty() ? seq.dir() / "predictions" : std::filesystem::path(predictions);
-  if (!predictions.empty() && !std::filesystem::is_directory(pred_dir)) throw InputError(pred_dir, "predictions folder not found");
+  if (!predictions.empty()) checkPredictionsFolder(pred_dir);
   auto segmenter = makeSegmenter(detections, seq, pred_dir, strict, static_cast<std::uint64_t>(seed));
   auto weight = makeWeightProvider(rgb_weight, cfg.pipeline.rgb_weight);
   const bool want_predicted_weight = rgb_weight == "predictions";
@@ -156,8 +165,12 @@ int cmdRun(const ArgList& argv) {
               << "  detections: " << (segmenter ? segmenter->describe() : std::string("none (geometry only)"))
               << (segmenter && !cfg.semantics.refinement.enabled ? ", boundary refinement off" : "") << '\n';
   }
-  const std::filesystem::path out_dir(out);
-  makeDir(out_dir);
+  // Nothing is written before the output folder is known to be safe to use.
+  std::vector<std::filesystem::path> inputs = {seq.dir(), pred_dir};
+  if (!config_file.empty()) inputs.emplace_back(config_file);
+  if (rgb_weight.rfind("learned:", 0) == 0) inputs.emplace_back(rgb_weight.substr(8));
+  io::OutputFolder folder = io::OutputFolder::prepare(out, io::runLayout(), inputs, overwrite);
+  const std::filesystem::path out_dir = folder.dir();
   io::TrajectoryWriter traj(out_dir / "trajectory.txt");
   pipeline::Mapper mapper(cfg, seq.camera(), first.rgb.cols, first.rgb.rows, std::move(weight));
   if (segmenter) mapper.enableSemantics();
@@ -177,7 +190,18 @@ int cmdRun(const ArgList& argv) {
       det = segmenter->segment({f->index, f->info.stem, f->rgb.size(), &f->rgb});
       report.addDetectionInput(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - s0).count());
     }
-    if (want_predicted_weight) pw = det ? det->weight : io::readPredictedWeight(pred_dir, f->info.stem);
+    if (want_predicted_weight) {
+      if (segmenter) {
+        pw = det ? det->weight : std::nullopt;  // a skipped frame was already reported; its weight falls back
+      } else {
+        try {
+          pw = io::readPredictedWeight(pred_dir, f->info.stem);
+        } catch (const InputError& e) {
+          if (strict) throw;
+          std::cerr << "instamap: warning: " << e.what() << " (the frame uses the fallback weight)\n";
+        }
+      }
+    }
     const pipeline::FrameResult r = mapper.process(f->rgb, f->depth, pw, det ? &*det : nullptr);
     poses.emplace_back(f->info.stem, r.pose);
     if (!isValidPose(r.pose, 1e-6)) throw InputError(f->info.rgb, "tracking produced an invalid pose");
@@ -206,14 +230,15 @@ int cmdRun(const ArgList& argv) {
       const semantics::OutputInstances output(ids);
       for (const auto& [stem, pose] : poses) {
         const cv::Mat mask = semantics::renderInstanceMask(mapper.renderer(), mapper.map(), pose, mapper.frames(), output);
-        const auto file = out_dir / "masks" / (stem + ".png");
-        if (!cv::imwrite(file.string(), mask)) throw InputError(file, "cannot write mask");
+        io::writeImage(out_dir / "masks" / (stem + ".png"), mask);
       }
     }
     rep.set("semantics", report.semanticsJson(mapper, segmenter->skippedFrames()));
   }
-  json::writeFile(out_dir / "report.json", rep);
   report.writeFrameTimes(out_dir / "frame_times.csv");
+  traj.close();
+  json::writeFile(out_dir / "report.json", rep);  // the last result: its presence means the others are complete
+  folder.finish(interrupted);
   if (!quiet) {
     std::printf("frames %zu (lost %zu), surfels %zu, median track+fuse %.1f ms, %.1f fps overall\n", report.frames(),
                 report.lost(), written, report.medianTrackFuseMs(),

@@ -9,7 +9,9 @@
 #include "args.hpp"
 #include "commands.hpp"
 #include "instamap/core/error.hpp"
+#include "instamap/io/run_folder.hpp"
 #include "instamap/io/sequence.hpp"
+#include "instamap/util/atomic_file.hpp"
 #include "instamap/io/trajectory_io.hpp"
 #include "instamap/learn/logistic_regression.hpp"
 #include "instamap/pipeline/weight_labelling.hpp"
@@ -31,7 +33,7 @@ std::filesystem::path defaultWeightModel() {
 int cmdTrainWeight(const ArgList& argv) {
   std::vector<std::string> sequences;
   std::string out, gt_name = "groundtruth.txt", labels_csv;
-  double max_t = 0.01, max_r = 1.0, l2 = 1.0, w_max = -1.0;
+  double max_t = 0.01, max_r = 1.0, l2 = 1.0, w_max = pipeline::PipelineConfig{}.rgb_weight;
   int folds = 5, seed = 1, threads = 0;
   bool quiet = false;
   Args a("train-weight",
@@ -47,7 +49,7 @@ int cmdTrainWeight(const ArgList& argv) {
       .option("--l2", "LAMBDA", "L2 penalty on the coefficients", &l2)
       .option("--folds", "K", "cross-validation folds", &folds)
       .option("--seed", "S", "seed of the fold assignment", &seed)
-      .option("--w-max", "W", "w_rgb at p = 1 (default pipeline.rgb_weight)", &w_max)
+      .option("--w-max", "W", "w_rgb at p = 1 (pipeline.rgb_weight's default)", &w_max)
       .option("--groundtruth", "NAME", "ground-truth file inside each sequence", &gt_name)
       .option("--labels", "FILE.csv", "also write every frame's label, pose errors and features", &labels_csv)
       .option("--threads", "N", "OpenMP threads (0 = all cores)", &threads)
@@ -58,10 +60,16 @@ int cmdTrainWeight(const ArgList& argv) {
   if (!(max_t > 0) || !(max_r > 0)) throw UsageError("--max-translation and --max-rotation must be positive");
   if (folds < 2) throw UsageError("--folds must be at least 2");
   if (!(l2 >= 0)) throw UsageError("--l2 must be non-negative");
-  if (threads < 0) throw UsageError("--threads must be non-negative");
-  if (threads > 0) omp_set_num_threads(threads);
+  applyThreads(threads);
   pipeline::MapperConfig cfg;
-  if (w_max < 0) w_max = cfg.pipeline.rgb_weight;
+  if (!(w_max >= 0)) throw UsageError("--w-max: must be non-negative, got " + std::to_string(w_max));
+  // The outputs may not overwrite or land inside any input sequence.
+  std::vector<std::filesystem::path> inputs(sequences.begin(), sequences.end());
+  io::checkOutputFile(out, inputs);
+  if (!labels_csv.empty()) {
+    io::checkOutputFile(labels_csv, inputs);
+    if (io::isWithin(labels_csv, out) && io::isWithin(out, labels_csv)) throw UsageError("--labels and --out name the same file");
+  }
   pipeline::WeightLabelConfig lc;
   lc.max_translation_error = max_t;
   lc.max_rotation_error_deg = max_r;
@@ -70,10 +78,11 @@ int cmdTrainWeight(const ArgList& argv) {
   std::vector<int> labels;
   json::Array per_sequence;
   const bool progress = !quiet && isatty(STDERR_FILENO);
-  std::ofstream csv;
-  if (!labels_csv.empty()) {
-    csv.open(labels_csv, std::ios::trunc);
-    if (!csv) throw InputError(std::filesystem::path(labels_csv), "cannot open for writing");
+  std::unique_ptr<util::AtomicFile> csv_file;
+  if (!labels_csv.empty()) csv_file = std::make_unique<util::AtomicFile>(labels_csv);
+  std::ostream* csvp = csv_file ? &csv_file->stream() : nullptr;
+  if (csvp) {
+    std::ostream& csv = *csvp;
     csv << "sequence,frame,label,lost,translation_error_m,rotation_error_deg";
     for (const auto& n : tracking::rgbFeatureNames()) csv << ',' << n;
     csv << '\n';
@@ -88,7 +97,8 @@ int cmdTrainWeight(const ArgList& argv) {
     if (progress) std::fprintf(stderr, "\n");
     std::size_t pos = 0;
     for (const auto& f : frames) {
-      if (csv.is_open()) {
+      if (csvp) {
+        std::ostream& csv = *csvp;
         csv << std::filesystem::path(dir).filename().string() << ',' << f.index << ',' << f.label << ',' << f.lost << ','
             << f.translation_error << ',' << f.rotation_error_deg;
         for (double x : f.features) csv << ',' << x;
@@ -146,6 +156,7 @@ int cmdTrainWeight(const ArgList& argv) {
   t.set("newton_iterations", lm.iterations);
   model.training = t;
   json::writeFile(out, tracking::rgbWeightModelToJson(model));
+  if (csv_file) csv_file->commit();
 
   std::printf("class balance: %zu of %zu frames labelled 1 (%.1f %%)\n", pos, labels.size(),
               100.0 * static_cast<double>(pos) / static_cast<double>(labels.size()));

@@ -6,6 +6,7 @@
 #include <sys/resource.h>
 
 #include "instamap/core/error.hpp"
+#include "instamap/util/atomic_file.hpp"
 #include "instamap/eval/trajectory_metrics.hpp"
 
 namespace instamap::cli {
@@ -80,15 +81,15 @@ double RunReport::totalSeconds() const {
 }
 
 void RunReport::writeFrameTimes(const std::filesystem::path& csv) const {
-  std::ofstream out(csv, std::ios::trunc);
-  if (!out) throw InputError(csv, "cannot open for writing");
+  util::AtomicFile file(csv);
+  std::ostream& out = file.stream();
   out << "frame,preprocess_ms,predict_ms,track_ms,fuse_ms,semantics_ms,total_ms,w_rgb\n";
   for (std::size_t i = 0; i < times_.size(); ++i) {
     const auto& t = times_[i];
     out << i << ',' << t.preprocess << ',' << t.predict << ',' << t.track << ',' << t.fuse << ',' << t.semantics << ','
         << t.total << ',' << w_rgb_[i] << '\n';
   }
-  if (!out) throw InputError(csv, "write failed");
+  file.commit();
 }
 
 json::Value RunReport::toJson(const pipeline::Mapper& mapper, bool interrupted) const {

@@ -13,6 +13,14 @@ Intrinsics Intrinsics::scaled(int level) const {
   return {fx * s, fy * s, (cx + 0.5) * s - 0.5, (cy + 0.5) * s - 0.5};
 }
 
+std::string imageSizeProblem(int width, int height) {
+  if (width >= kMinImageSide && height >= kMinImageSide && width <= kMaxImageSide && height <= kMaxImageSide) return "";
+  std::ostringstream ss;
+  ss << "image is " << width << "x" << height << "; instamap needs " << kMinImageSide << " to " << kMaxImageSide
+     << " pixels per side (the 3-level pyramid needs at least " << kMinImageSide << ")";
+  return ss.str();
+}
+
 std::string Intrinsics::problem(int width, int height) const {
   std::ostringstream ss;
   if (!(std::isfinite(fx) && std::isfinite(fy) && std::isfinite(cx) && std::isfinite(cy))) {

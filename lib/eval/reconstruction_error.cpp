@@ -127,7 +127,9 @@ std::vector<GroundTruthModel> readModels(const fs::path& dir) {
   std::sort(entries.begin(), entries.end());
   for (const fs::path& p : entries) {
     if (p.extension() == ".ply") {
-      models.push_back({p.stem().string(), io::readMeshPly(p)});
+      GroundTruthModel m{p.stem().string(), io::readMeshPly(p)};
+      if (m.mesh.vertices.empty()) throw InputError(p, "model has no vertices");
+      models.push_back(std::move(m));
     } else if (fs::exists(p / "points.xyz")) {
       std::ifstream in(p / "points.xyz");
       GroundTruthModel m{p.filename().string(), {}};
@@ -140,6 +142,9 @@ std::vector<GroundTruthModel> readModels(const fs::path& dir) {
         if (!(ls >> x >> y >> z)) {
           if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
           throw InputError(p / "points.xyz", n, "expected x y z");
+        }
+        if (!std::isfinite(x) || !std::isfinite(y) || !std::isfinite(z)) {
+          throw InputError(p / "points.xyz", n, "point is not finite");
         }
         m.mesh.vertices.emplace_back(x, y, z);
       }
@@ -189,13 +194,16 @@ ReconResult evaluateReconstruction(const fs::path& run_dir, const fs::path& mode
   ReconResult res;
   double sum = 0.0;
   try {
-    for (const auto& e : table.at("instances").asArray()) {
+    for (const auto& e : table.arrayAt("instances")) {
       ObjectError o;
-      o.id = static_cast<int>(e.at("id").asNumber());
-      o.class_name = e.at("class").asString();
-      std::vector<Eigen::Vector3f> pts = io::readPlyPoints(run_dir / e.at("file").asString());
+      o.id = static_cast<int>(e.numberAt("id"));
+      o.class_name = e.stringAt("class");
+      std::vector<Eigen::Vector3f> pts = io::readPlyPoints(run_dir / e.stringAt("file"));
       for (auto& p : pts) p = (align * p.homogeneous()).head<3>();
-      if (pts.empty()) continue;
+      if (pts.empty()) {  // an object without points matches no model: counted, never left out
+        res.unmatched.push_back(o.id);
+        continue;
+      }
       // The object's model: the one its points lie closest to (median distance).
       std::size_t best = 0;
       double best_median = std::numeric_limits<double>::infinity();

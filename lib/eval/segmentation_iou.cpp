@@ -6,6 +6,8 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "instamap/core/error.hpp"
+#include "instamap/io/run_folder.hpp"
+#include "instamap/util/json.hpp"
 #include "instamap/io/predictions.hpp"
 #include "instamap/io/sequence.hpp"
 #include "instamap/semantics/instance_fusion.hpp"
@@ -120,15 +122,37 @@ IouResult evaluateIou(const fs::path& sequence, const fs::path& run_dir, const I
   const semantics::GroundTruthInstances gt = semantics::readGroundTruthInstances(sequence / "instances.json");
   const fs::path pred_dir = options.predictions.empty() ? sequence / "predictions" : options.predictions;
   if (!fs::is_directory(pred_dir)) throw InputError(pred_dir, "predictions folder not found");
+  // A run that was killed left masks of an unknown set of frames: refused. A
+  // finished (or interrupted) run processed its first frames_processed frames,
+  // and each of them must have its mask.
+  const std::string state = io::outputState(run_dir, "run");
+  if (state == "running") {
+    throw InputError(run_dir, "the run did not finish (killed or failed: its marker still says running); "
+                              "its masks are incomplete");
+  }
   if (!fs::is_directory(run_dir / "masks")) throw InputError(run_dir / "masks", "no reprojected masks (run with detections, without --no-masks)");
   std::vector<FrameCounts> frames;
   std::map<int, int> map_index, gt_index;  // id -> matrix row / column
   cv::Size size;
   const double cut = semantics::maskByteCut(options.mask_threshold);
-  for (std::size_t i = 0; i < seq.size(); ++i) {
+  std::size_t expected = seq.size();
+  if (fs::exists(run_dir / "report.json")) {
+    const json::Value report = json::parseFile(run_dir / "report.json");
+    try {
+      expected = std::min(expected, static_cast<std::size_t>(std::max(0.0, report.numberAt("frames_processed"))));
+    } catch (const std::runtime_error& e) {
+      throw InputError(run_dir / "report.json", e.what());
+    }
+  } else if (!state.empty()) {
+    throw InputError(run_dir / "report.json", "not found: the run's outputs are incomplete");
+  }
+  for (std::size_t i = 0; i < expected; ++i) {
     const std::string& stem = seq.info(i).stem;
     const fs::path mask_file = run_dir / "masks" / (stem + ".png");
-    if (!fs::exists(mask_file)) continue;
+    if (!fs::exists(mask_file)) {
+      throw InputError(mask_file, "missing: the run processed frame " + std::to_string(i) + " of " +
+                                      sequence.string() + " but has no mask for it (another sequence's run?)");
+    }
     const cv::Mat map_mask = readLabels(mask_file, size);
     size = map_mask.size();
     const cv::Mat labels = readLabels(sequence / "labels" / (stem + ".png"), size);

@@ -7,6 +7,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "instamap/core/error.hpp"
+#include "instamap/io/image_file.hpp"
 
 namespace instamap::eval {
 namespace {
@@ -96,13 +97,8 @@ void plotAte(const AteResult& ate, const std::filesystem::path& png, const std::
   std::snprintf(buf, sizeof buf, "%s  ATE RMSE %.4f m (%zu pairs)   black: ground truth, orange: estimate;  x red, y green, z blue",
                 title.c_str(), ate.rmse, ate.pairs);
   cv::putText(img, buf, {20, 540}, cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
-  bool ok = false;
-  try {
-    ok = cv::imwrite(png.string(), img);
-  } catch (const cv::Exception&) {
-    ok = false;
-  }
-  if (!ok) throw InputError(png, "cannot write the plot (PNG)");
+  if (png.extension() != ".png") throw InputError(png, "the plot is written as PNG: name it FILE.png");
+  io::writeImage(png, img);
 }
 
 }  // namespace instamap::eval

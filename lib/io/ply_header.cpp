@@ -1,21 +1,23 @@
 #include "ply_header.hpp"
 
+#include <charconv>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <sstream>
 
 #include "instamap/core/error.hpp"
+#include "instamap/util/input_file.hpp"
 
 namespace instamap::io::detail {
-namespace {
 
-std::size_t typeSize(const std::string& t) {
+std::size_t plyTypeSize(const std::string& t) {
   if (t == "char" || t == "uchar" || t == "int8" || t == "uint8") return 1;
   if (t == "short" || t == "ushort" || t == "int16" || t == "uint16") return 2;
   if (t == "int" || t == "uint" || t == "int32" || t == "uint32" || t == "float" || t == "float32") return 4;
   if (t == "double" || t == "float64") return 8;
   return 0;
 }
-
-}  // namespace
 
 int PlyHeader::find(const std::string& name) const {
   for (std::size_t i = 0; i < vertex.size(); ++i)
@@ -27,8 +29,12 @@ PlyHeader readPlyHeader(std::istream& in, const std::filesystem::path& file) {
   std::string line;
   if (!std::getline(in, line) || line.rfind("ply", 0) != 0) throw InputError(file, "not a PLY file");
   PlyHeader h;
-  bool in_vertex = false, ended = false;
+  enum class Element { None, Vertex, Face, Other } cur = Element::None;
+  bool ended = false, have_format = false, seen_vertex = false, seen_face = false;
+  std::size_t line_no = 1;
   while (std::getline(in, line)) {
+    ++line_no;
+    if (line_no > 10000) throw InputError(file, "PLY header has no end_header within 10000 lines");
     if (!line.empty() && line.back() == '\r') line.pop_back();
     std::istringstream ls(line);
     std::string w;
@@ -37,29 +43,184 @@ PlyHeader readPlyHeader(std::istream& in, const std::filesystem::path& file) {
       std::string f;
       ls >> f;
       h.ascii = f == "ascii";
-      if (!h.ascii && f != "binary_little_endian") throw InputError(file, "unsupported PLY format " + f);
+      if (!h.ascii && f != "binary_little_endian") throw InputError(file, line_no, "unsupported PLY format '" + f + "'");
+      have_format = true;
     } else if (w == "element") {
-      std::string name;
+      std::string name, count;
+      ls >> name >> count;
       std::size_t n = 0;
-      ls >> name >> n;
-      in_vertex = name == "vertex";
-      if (in_vertex) h.vertices = n;
-      if (name == "face") h.faces = n;
-    } else if (w == "property" && in_vertex) {
-      PlyProperty p;
-      ls >> p.type >> p.name;
-      p.size = typeSize(p.type);
-      if (p.size == 0) throw InputError(file, "unsupported vertex property type " + p.type);
-      p.offset = h.vertex_record;
-      h.vertex_record += p.size;
-      h.vertex.push_back(p);
+      const auto r = std::from_chars(count.data(), count.data() + count.size(), n);
+      if (count.empty() || r.ec != std::errc() || r.ptr != count.data() + count.size()) {
+        throw InputError(file, line_no, "element '" + name + "' has no valid count ('" + count + "')");
+      }
+      if (name == "vertex") {
+        if (seen_vertex || seen_face) throw InputError(file, line_no, "the vertex element must come first, once");
+        cur = Element::Vertex;
+        seen_vertex = true;
+        h.vertices = n;
+      } else if (name == "face") {
+        if (seen_face) throw InputError(file, line_no, "more than one face element");
+        cur = Element::Face;
+        seen_face = true;
+        h.faces = n;
+      } else {
+        if (n != 0) throw InputError(file, line_no, "unsupported PLY element '" + name + "' (only vertex and face)");
+        cur = Element::Other;
+      }
+    } else if (w == "property") {
+      std::string type;
+      ls >> type;
+      if (cur == Element::Vertex) {
+        PlyProperty p;
+        p.type = type;
+        ls >> p.name;
+        if (type == "list") throw InputError(file, line_no, "list properties of vertices are not supported");
+        p.size = plyTypeSize(p.type);
+        if (p.size == 0) throw InputError(file, line_no, "unsupported vertex property type '" + p.type + "'");
+        if (h.vertex.size() >= 256) throw InputError(file, line_no, "more than 256 vertex properties");
+        p.offset = h.vertex_record;
+        h.vertex_record += p.size;
+        h.vertex.push_back(p);
+      } else if (cur == Element::Face) {
+        std::string count_type, index_type, name;
+        ls >> count_type >> index_type >> name;
+        if (type != "list" || !h.face_count_type.empty() || plyTypeSize(count_type) == 0 ||
+            plyTypeSize(index_type) == 0 || (name != "vertex_indices" && name != "vertex_index")) {
+          throw InputError(file, line_no, "faces must have one property 'list <count type> <index type> vertex_indices'");
+        }
+        h.face_count_type = count_type;
+        h.face_index_type = index_type;
+      } else if (cur == Element::None) {
+        throw InputError(file, line_no, "property before any element");
+      }
     } else if (w == "end_header") {
       ended = true;
       break;
+    } else if (!w.empty() && w != "comment" && w != "obj_info") {
+      throw InputError(file, line_no, "unknown PLY header keyword '" + w + "'");
     }
   }
   if (!ended) throw InputError(file, "PLY header has no end_header");
+  if (!have_format) throw InputError(file, "PLY header has no format line");
+  if (h.faces > 0 && h.face_count_type.empty()) throw InputError(file, "the face element has no vertex_indices list");
+  // The declared counts must fit in what is left of the file: at least one
+  // byte per ASCII value plus its separator, the exact record size in binary.
+  const long long left = util::remainingBytes(in);
+  if (left >= 0) {
+    const long double per_vertex = h.ascii ? 2.0L * static_cast<long double>(h.vertex.size())
+                                           : static_cast<long double>(h.vertex_record);
+    const long double per_face = h.ascii ? 8.0L
+                                         : static_cast<long double>(plyTypeSize(h.face_count_type) +
+                                                                    3 * plyTypeSize(h.face_index_type));
+    const long double need = per_vertex * static_cast<long double>(h.vertices) +
+                             per_face * static_cast<long double>(h.faces);
+    if (need > static_cast<long double>(left)) {
+      throw InputError(file, "header declares " + std::to_string(h.vertices) + " vertices and " +
+                                 std::to_string(h.faces) + " faces, but the file has only " + std::to_string(left) +
+                                 " bytes of data (truncated or a wrong count)");
+    }
+  }
   return h;
+}
+
+namespace {
+
+/// One binary little-endian scalar of PLY type `t` as a double.
+double readScalar(const char* p, const std::string& t) {
+  auto get = [p](auto v) {
+    std::memcpy(&v, p, sizeof v);
+    return static_cast<double>(v);
+  };
+  if (t == "char" || t == "int8") return get(std::int8_t{});
+  if (t == "uchar" || t == "uint8") return get(std::uint8_t{});
+  if (t == "short" || t == "int16") return get(std::int16_t{});
+  if (t == "ushort" || t == "uint16") return get(std::uint16_t{});
+  if (t == "int" || t == "int32") return get(std::int32_t{});
+  if (t == "uint" || t == "uint32") return get(std::uint32_t{});
+  if (t == "float" || t == "float32") return get(float{});
+  return get(double{});
+}
+
+/// Next ASCII token as a number; false at the end of the data or for text that
+/// is not a number (NaN and infinity parse, and are caught by the callers).
+bool readAsciiNumber(std::istream& in, double& v) {
+  std::string tok;
+  if (!(in >> tok)) return false;
+  const char* b = tok.data();
+  if (*b == '+') ++b;
+  const auto r = std::from_chars(b, tok.data() + tok.size(), v);
+  return r.ec == std::errc() && r.ptr == tok.data() + tok.size();
+}
+
+}  // namespace
+
+std::vector<Eigen::Vector3f> readPlyVertices(std::istream& in, const PlyHeader& h, const std::filesystem::path& file) {
+  const int ix = h.find("x"), iy = h.find("y"), iz = h.find("z");
+  if (ix < 0 || iy < 0 || iz < 0) throw InputError(file, "vertices need x y z");
+  std::vector<Eigen::Vector3f> pts(h.vertices);
+  std::vector<char> row(h.vertex_record);
+  std::vector<double> vals(h.vertex.size());
+  for (std::size_t i = 0; i < h.vertices; ++i) {
+    if (h.ascii) {
+      for (auto& v : vals) {
+        if (!readAsciiNumber(in, v)) {
+          throw InputError(file, in ? "vertex " + std::to_string(i) + " has a value that is not a number"
+                                    : "truncated vertex data (vertex " + std::to_string(i) + " of " +
+                                          std::to_string(h.vertices) + ")");
+        }
+      }
+    } else {
+      in.read(row.data(), static_cast<std::streamsize>(row.size()));
+      if (!in) {
+        throw InputError(file, "truncated vertex data (vertex " + std::to_string(i) + " of " + std::to_string(h.vertices) + ")");
+      }
+      for (int k : {ix, iy, iz}) {
+        const PlyProperty& p = h.vertex[static_cast<std::size_t>(k)];
+        vals[static_cast<std::size_t>(k)] = readScalar(row.data() + p.offset, p.type);
+      }
+    }
+    const double x = vals[static_cast<std::size_t>(ix)], y = vals[static_cast<std::size_t>(iy)],
+                 z = vals[static_cast<std::size_t>(iz)];
+    if (!std::isfinite(x) || !std::isfinite(y) || !std::isfinite(z) || std::abs(x) > 3e38 || std::abs(y) > 3e38 ||
+        std::abs(z) > 3e38) {
+      throw InputError(file, "vertex " + std::to_string(i) + " has a non-finite coordinate");
+    }
+    pts[i] = Eigen::Vector3d(x, y, z).cast<float>();
+  }
+  return pts;
+}
+
+std::vector<Eigen::Vector3i> readPlyFaces(std::istream& in, const PlyHeader& h, const std::filesystem::path& file) {
+  std::vector<Eigen::Vector3i> faces;
+  faces.reserve(h.faces);
+  const std::size_t cs = plyTypeSize(h.face_count_type), is = plyTypeSize(h.face_index_type);
+  for (std::size_t i = 0; i < h.faces; ++i) {
+    double n = 0, idx[3] = {0, 0, 0};
+    bool ok = true;
+    if (h.ascii) {
+      ok = readAsciiNumber(in, n) && n == 3 && readAsciiNumber(in, idx[0]) && readAsciiNumber(in, idx[1]) &&
+           readAsciiNumber(in, idx[2]);
+    } else {
+      char buf[8];
+      in.read(buf, static_cast<std::streamsize>(cs));
+      ok = static_cast<bool>(in);
+      if (ok) n = readScalar(buf, h.face_count_type);
+      ok = ok && n == 3;
+      for (int k = 0; ok && k < 3; ++k) {
+        in.read(buf, static_cast<std::streamsize>(is));
+        ok = static_cast<bool>(in);
+        if (ok) idx[k] = readScalar(buf, h.face_index_type);
+      }
+    }
+    if (!ok) throw InputError(file, "face " + std::to_string(i) + ": truncated, or not a triangle");
+    for (double v : idx) {
+      if (!(v >= 0 && v < static_cast<double>(h.vertices)) || v != std::floor(v)) {
+        throw InputError(file, "face " + std::to_string(i) + ": vertex index out of range");
+      }
+    }
+    faces.emplace_back(static_cast<int>(idx[0]), static_cast<int>(idx[1]), static_cast<int>(idx[2]));
+  }
+  return faces;
 }
 
 }  // namespace instamap::io::detail

@@ -5,6 +5,8 @@
 #include <string>
 #include <vector>
 
+#include <Eigen/Core>
+
 namespace instamap::io::detail {
 
 struct PlyProperty {
@@ -15,6 +17,8 @@ struct PlyProperty {
 struct PlyHeader {
   bool ascii = false;
   std::size_t vertices = 0, faces = 0;
+  /// The face element's one list property: count and index types ("uchar", "int").
+  std::string face_count_type, face_index_type;
   std::vector<PlyProperty> vertex;  ///< vertex properties in file order (lists are not supported there)
   std::size_t vertex_record = 0;    ///< bytes of one binary vertex
   /// Index of a vertex property by name, -1 when absent.
@@ -22,8 +26,18 @@ struct PlyHeader {
 };
 
 /// Reads from the "ply" line to "end_header". ASCII or binary little-endian;
-/// scalar vertex properties of the PLY types (char..double). Throws
-/// InputError naming `file`.
+/// scalar vertex properties of the PLY types (char..double); elements other
+/// than vertex and face must be empty. Checks that the file is long enough for
+/// the counts the header declares (so a forged count cannot allocate
+/// gigabytes). Throws InputError naming `file`.
 PlyHeader readPlyHeader(std::istream& in, const std::filesystem::path& file);
+/// The x y z of every vertex (any scalar types; values converted to float).
+/// Throws InputError for truncated data, unparsable ASCII values and
+/// non-finite coordinates, naming the vertex.
+std::vector<Eigen::Vector3f> readPlyVertices(std::istream& in, const PlyHeader& h, const std::filesystem::path& file);
+/// The faces (triangles only), each index checked against the vertex count.
+std::vector<Eigen::Vector3i> readPlyFaces(std::istream& in, const PlyHeader& h, const std::filesystem::path& file);
+/// Bytes of one value of a PLY scalar type, 0 for an unknown type.
+std::size_t plyTypeSize(const std::string& type);
 
 }  // namespace instamap::io::detail

@@ -19,6 +19,30 @@ bool startsWithDir(const std::string& path, const char* dir) {
   return !p.empty() && p.begin()->string().find(dir) != std::string::npos;
 }
 
+/// associations.txt is "t_rgb rgb_file t_depth depth_file". File names with
+/// spaces split into more columns: the second timestamp is then the one column
+/// between two file names that is a number; anything else is ambiguous.
+void splitAssociation(const fs::path& file, ListEntry& e) {
+  if (e.fields.size() == 3) return;
+  std::vector<std::size_t> stamps;
+  for (std::size_t k = 1; k + 1 < e.fields.size(); ++k) {
+    double t = 0.0;
+    if (parseFiniteDouble(e.fields[k], t)) stamps.push_back(k);
+  }
+  if (stamps.size() != 1) {
+    throw InputError(file, e.line, "expected 4 columns 'timestamp rgb_file timestamp depth_file', found " +
+                                       std::to_string(e.fields.size() + 1) +
+                                       (stamps.empty() ? "" : " (file names with spaces are ambiguous here)"));
+  }
+  auto join = [&](std::size_t a, std::size_t b) {
+    std::string s;
+    for (std::size_t k = a; k < b; ++k) s += (k > a ? " " : "") + e.fields[k];
+    return s;
+  };
+  const std::size_t k = stamps[0];
+  e.fields = {join(0, k), e.fields[k], join(k + 1, e.fields.size())};
+}
+
 void checkSorted(const fs::path& file, const std::vector<ListEntry>& entries) {
   for (std::size_t i = 1; i < entries.size(); ++i) {
     if (entries[i].timestamp <= entries[i - 1].timestamp) {
@@ -63,8 +87,9 @@ Sequence Sequence::open(const fs::path& dir_in, const SequenceOptions& options) 
   seq.dir_ = fs::absolute(dir_in).lexically_normal();
   const fs::path assoc = seq.dir_ / "associations.txt";
   if (fs::exists(assoc)) {
-    const auto entries = readList(assoc, 3);
-    for (const auto& e : entries) {
+    auto entries = readList(assoc, 3);
+    for (auto& e : entries) {
+      splitAssociation(assoc, e);
       double t2 = 0.0;
       if (!parseFiniteDouble(e.fields[1], t2)) {
         throw InputError(assoc, e.line, "timestamp '" + e.fields[1] + "' is not a finite number");
@@ -72,7 +97,7 @@ Sequence Sequence::open(const fs::path& dir_in, const SequenceOptions& options) 
       // Either column order: "t_rgb rgb/.. t_depth depth/.." or the reverse.
       const bool depth_first = startsWithDir(e.fields[0], "depth") && !startsWithDir(e.fields[2], "depth");
       if (depth_first) {
-        ListEntry rgb{t2, e.fields[1], {}, e.line};
+        ListEntry rgb{t2, e.fields[1], {}, {}, e.line};
         seq.frames_.push_back(makeInfo(seq.dir_, rgb, e.fields[2], e.timestamp, e.fields[0]));
       } else {
         seq.frames_.push_back(makeInfo(seq.dir_, e, e.fields[0], t2, e.fields[2]));
@@ -97,9 +122,9 @@ Sequence Sequence::open(const fs::path& dir_in, const SequenceOptions& options) 
     std::vector<double> ta, tb;
     for (const auto& e : rgb) ta.push_back(e.timestamp);
     for (const auto& e : depth) tb.push_back(e.timestamp);
+    // "timestamp filename": the file name is the rest of the line (it may hold spaces).
     for (const auto& [i, j] : associate(ta, tb, options.max_dt)) {
-      seq.frames_.push_back(makeInfo(seq.dir_, rgb[i], rgb[i].fields[0], depth[j].timestamp,
-                                     depth[j].fields[0]));
+      seq.frames_.push_back(makeInfo(seq.dir_, rgb[i], rgb[i].rest, depth[j].timestamp, depth[j].rest));
     }
     seq.list_source_ = "rgb.txt+depth.txt";
     if (seq.frames_.empty() && !rgb.empty() && !depth.empty()) {
@@ -140,6 +165,7 @@ Frame Sequence::load(std::size_t i) const {
   }
   std::lock_guard<std::mutex> lock(size_->mutex);
   if (size_->width == 0) {
+    if (const std::string s = imageSizeProblem(f.rgb.cols, f.rgb.rows); !s.empty()) throw InputError(f.info.rgb, s);
     const std::string p = camera_.K.problem(f.rgb.cols, f.rgb.rows);
     if (!p.empty()) throw InputError(f.info.rgb, "bad intrinsics (" + camera_.source + "): " + p);
     size_->width = f.rgb.cols;

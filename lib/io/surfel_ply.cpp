@@ -6,6 +6,8 @@
 #include <vector>
 
 #include "instamap/core/error.hpp"
+#include "instamap/util/atomic_file.hpp"
+#include "instamap/util/input_file.hpp"
 #include "ply_header.hpp"
 
 namespace instamap::io {
@@ -16,8 +18,8 @@ std::size_t writeSurfelPly(const std::filesystem::path& file, const map::SurfelM
   std::vector<std::size_t> ids;
   for (std::size_t i = 0; i < m.slots(); ++i)
     if (m.alive[i] && (!keep || keep(i))) ids.push_back(i);
-  std::ofstream out(file, std::ios::binary | std::ios::trunc);
-  if (!out) throw InputError(file, "cannot open for writing");
+  util::AtomicFile f(file);
+  std::ostream& out = f.stream();
   out << "ply\nformat binary_little_endian 1.0\ncomment instamap surfel map\nelement vertex " << ids.size()
       << "\nproperty float x\nproperty float y\nproperty float z\nproperty float nx\nproperty float ny\nproperty float nz\n"
          "property uchar red\nproperty uchar green\nproperty uchar blue\nproperty float radius\nproperty float confidence\n"
@@ -44,56 +46,15 @@ std::size_t writeSurfelPly(const std::filesystem::path& file, const map::SurfelM
     put(&inst, 4);
     put(&m.p_object[i], 4);
   }
-  out.write(buf.data(), static_cast<std::streamsize>(buf.size()));
-  if (!out) throw InputError(file, "write failed");
+  f.write(buf.data(), buf.size());
+  f.commit();
   return ids.size();
 }
 
 std::vector<Eigen::Vector3f> readPlyPoints(const std::filesystem::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw InputError(file, std::filesystem::exists(file) ? "cannot open PLY file" : "file not found");
+  std::ifstream in = util::openInputFile(file);
   const detail::PlyHeader h = detail::readPlyHeader(in, file);
-  const int ix = h.find("x"), iy = h.find("y"), iz = h.find("z");
-  if (ix < 0 || iy < 0 || iz < 0) throw InputError(file, "vertices need x y z");
-  auto isFloat = [](const std::string& t) { return t == "float" || t == "float32"; };
-  auto isDouble = [](const std::string& t) { return t == "double" || t == "float64"; };
-  for (int k : {ix, iy, iz}) {
-    const std::string& t = h.vertex[static_cast<std::size_t>(k)].type;
-    if (!isFloat(t) && !isDouble(t)) throw InputError(file, "x y z must be float or double");
-  }
-  const bool ascii = h.ascii;
-  const std::size_t n = h.vertices, record = h.vertex_record;
-  const int props = static_cast<int>(h.vertex.size());
-  std::string line;
-  std::vector<Eigen::Vector3f> pts(n);
-  std::vector<char> row(record);
-  std::vector<double> vals(static_cast<std::size_t>(props));
-  for (std::size_t i = 0; i < n; ++i) {
-    if (ascii) {
-      if (!std::getline(in, line)) throw InputError(file, "truncated vertex data");
-      std::istringstream ls(line);
-      for (auto& v : vals) ls >> v;
-      if (!ls) throw InputError(file, "bad vertex line " + std::to_string(i));
-      pts[i] = Eigen::Vector3d(vals[static_cast<std::size_t>(ix)], vals[static_cast<std::size_t>(iy)], vals[static_cast<std::size_t>(iz)]).cast<float>();
-      continue;
-    }
-    in.read(row.data(), static_cast<std::streamsize>(record));
-    if (!in) throw InputError(file, "truncated vertex data");
-    float xyz[3];
-    const int idx[3] = {ix, iy, iz};
-    for (int k = 0; k < 3; ++k) {
-      const detail::PlyProperty& p = h.vertex[static_cast<std::size_t>(idx[k])];
-      if (isFloat(p.type)) {
-        std::memcpy(&xyz[k], row.data() + p.offset, 4);
-      } else {
-        double d;
-        std::memcpy(&d, row.data() + p.offset, 8);
-        xyz[k] = static_cast<float>(d);
-      }
-    }
-    pts[i] = {xyz[0], xyz[1], xyz[2]};
-  }
-  return pts;
+  return detail::readPlyVertices(in, h, file);
 }
 
 }  // namespace instamap::io

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "instamap/core/error.hpp"
+#include "instamap/util/atomic_file.hpp"
 #include "instamap/io/tum_list.hpp"
 
 namespace instamap::io {
@@ -69,12 +70,32 @@ void TrajectoryWriter::write(double timestamp, const Pose& pose, const std::stri
   }
   out_ << formatTumLine(timestamp, pose, stamp_text) << '\n';
   out_.flush();
-  if (!out_) throw InputError(path_, "write failed");
+  if (!out_) throw InputError(path_, "write failed (disk full?)");
 }
 
-void writeTrajectory(const std::filesystem::path& file, const Trajectory& trajectory) {
-  TrajectoryWriter w(file);
-  for (const auto& sp : trajectory) w.write(sp.timestamp, sp.pose);
+void TrajectoryWriter::close() {
+  if (!out_.is_open()) return;
+  out_.flush();
+  const bool ok = static_cast<bool>(out_);
+  out_.close();
+  if (!ok || !out_) throw InputError(path_, "write failed (disk full?)");
+}
+
+void writeTrajectory(const std::filesystem::path& file, const Trajectory& trajectory,
+                     const std::vector<std::string>& stamp_texts) {
+  if (!stamp_texts.empty() && stamp_texts.size() != trajectory.size()) {
+    throw InputError(file, "internal: one timestamp text per pose is needed");
+  }
+  util::AtomicFile f(file);
+  f.stream() << "# timestamp tx ty tz qx qy qz qw (camera-to-world)\n";
+  for (std::size_t i = 0; i < trajectory.size(); ++i) {
+    const auto& sp = trajectory[i];
+    if (!std::isfinite(sp.timestamp) || !sp.pose.matrix().allFinite()) {
+      throw InputError(file, "refusing to write a non-finite pose at t=" + std::to_string(sp.timestamp));
+    }
+    f.stream() << formatTumLine(sp.timestamp, sp.pose, stamp_texts.empty() ? std::string() : stamp_texts[i]) << '\n';
+  }
+  f.commit();
 }
 
 }  // namespace instamap::io

@@ -8,6 +8,7 @@
 #include <tuple>
 
 #include "instamap/core/error.hpp"
+#include "instamap/util/input_file.hpp"
 
 namespace instamap::io {
 
@@ -20,18 +21,17 @@ bool parseFiniteDouble(const std::string& text, double& value) {
 }
 
 std::vector<ListEntry> readList(const std::filesystem::path& file, std::size_t min_fields) {
-  std::ifstream in(file);
-  if (!in) {
-    throw InputError(file, std::filesystem::exists(file) ? "cannot open file" : "file not found");
-  }
+  std::ifstream in = util::openInputFile(file);
   std::vector<ListEntry> entries;
   std::string line;
   std::size_t line_no = 0;
   while (std::getline(in, line)) {
     ++line_no;
+    if (line_no == 1) util::stripUtf8Bom(line);
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    const std::string raw = line;
     std::replace(line.begin(), line.end(), ',', ' ');
     std::replace(line.begin(), line.end(), '\t', ' ');
-    if (!line.empty() && line.back() == '\r') line.pop_back();
     std::istringstream ss(line);
     std::string first;
     if (!(ss >> first) || first[0] == '#') continue;
@@ -42,6 +42,11 @@ std::vector<ListEntry> readList(const std::filesystem::path& file, std::size_t m
       throw InputError(file, line_no, "timestamp '" + first + "' is not a finite number");
     }
     for (std::string f; ss >> f;) e.fields.push_back(f);
+    if (const std::size_t at = raw.find(first); at != std::string::npos) {
+      const std::size_t b = raw.find_first_not_of(" \t", at + first.size());
+      const std::size_t end = raw.find_last_not_of(" \t");
+      if (b != std::string::npos && end != std::string::npos && end >= b) e.rest = raw.substr(b, end - b + 1);
+    }
     if (e.fields.size() < min_fields) {
       throw InputError(file, line_no,
                        "expected " + std::to_string(min_fields + 1) + " columns, found " +

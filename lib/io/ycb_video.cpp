@@ -6,9 +6,11 @@
 #include <set>
 
 #include <matio.h>
+#include <zlib.h>
 #include <opencv2/imgcodecs.hpp>
 
 #include "instamap/core/error.hpp"
+#include "instamap/util/input_file.hpp"
 
 namespace fs = std::filesystem;
 
@@ -27,11 +29,21 @@ std::vector<double> readNumeric(mat_t* mat, const fs::path& file, const char* na
   std::unique_ptr<matvar_t, VarFree> v(Mat_VarRead(mat, name));
   if (!v) throw InputError(file, std::string("variable '") + name + "' not found");
   if (v->isComplex) throw InputError(file, std::string("variable '") + name + "' is complex");
+  if (v->rank < 0 || v->rank > 8 || (v->rank > 0 && !v->dims)) throw InputError(file, std::string("variable '") + name + "' has bad dimensions");
   dims.assign(v->dims, v->dims + v->rank);
   std::size_t n = 1;
-  for (std::size_t d : dims) n *= d;
+  for (std::size_t d : dims) {
+    if (d != 0 && n > (std::size_t{1} << 24) / d) throw InputError(file, std::string("variable '") + name + "' is too large");
+    n *= d;
+  }
+  if (n > 0 && (!v->data || v->data_size <= 0 || v->nbytes < n * static_cast<std::size_t>(v->data_size))) {
+    throw InputError(file, std::string("variable '") + name + "' has no data or less data than its dimensions");
+  }
   std::vector<double> out(n);
   auto copy = [&](auto* p) {
+    if (n > 0 && static_cast<std::size_t>(v->data_size) != sizeof(*p)) {
+      throw InputError(file, std::string("variable '") + name + "' has an element size that does not match its class");
+    }
     for (std::size_t i = 0; i < n; ++i) out[i] = static_cast<double>(p[i]);
   };
   switch (v->class_type) {
@@ -58,10 +70,89 @@ cv::Mat readImage(const fs::path& file, int type, const char* what) {
   return m;
 }
 
+/// Largest variable accepted (elements): YCB-Video's largest, vertmap, has 921,600.
+constexpr std::uint64_t kMaxElements = std::uint64_t{1} << 22;
+
+std::uint32_t le32(const unsigned char* p) {
+  return static_cast<std::uint32_t>(p[0]) | static_cast<std::uint32_t>(p[1]) << 8 | static_cast<std::uint32_t>(p[2]) << 16 |
+         static_cast<std::uint32_t>(p[3]) << 24;
+}
+
+/// Checks a miMATRIX element's header (`m` holds at least its first bytes):
+/// the dimensions must be non-negative, their product bounded, and no larger
+/// than the bytes the element holds (each value takes at least one byte).
+void checkMatrixHeader(const fs::path& file, const unsigned char* m, std::size_t have, std::uint64_t element_bytes) {
+  // tag(8) | array flags: tag(8) + 8 bytes | dimensions: tag(8) + 4 bytes each
+  if (have < 32) throw InputError(file, "MATLAB variable header is truncated");
+  std::uint32_t dims_type = le32(m + 24), dims_bytes = 0;
+  const unsigned char* dims = nullptr;
+  if (dims_type >> 16) {  // small data element: size in the upper half, data packed in the tag
+    dims_bytes = dims_type >> 16;
+    dims_type &= 0xFFFF;
+    dims = m + 28;
+    if (dims_bytes > 4) throw InputError(file, "MATLAB variable has a malformed dimensions field");
+  } else {
+    dims_bytes = le32(m + 28);
+    dims = m + 32;
+    if (dims_bytes > 64 || 32 + static_cast<std::size_t>(dims_bytes) > have) {
+      throw InputError(file, "MATLAB variable has too many dimensions");
+    }
+  }
+  if (dims_type != 5 || dims_bytes % 4 != 0) throw InputError(file, "MATLAB variable has a malformed dimensions field");
+  std::uint64_t n = 1;
+  for (std::uint32_t k = 0; k < dims_bytes / 4; ++k) {
+    const auto d = static_cast<std::int32_t>(le32(dims + 4 * k));
+    if (d < 0) throw InputError(file, "MATLAB variable has a negative dimension");
+    n *= static_cast<std::uint64_t>(d);
+    if (n > kMaxElements) throw InputError(file, "MATLAB variable is too large (more than 2^22 values)");
+  }
+  if (n > element_bytes) throw InputError(file, "MATLAB variable declares more values than it stores");
+}
+
+/// A structural check of a MAT v5 file before matio reads it: matio trusts
+/// the sizes a file declares and allocates them (a 591-byte file asked for
+/// 3.8 GB), so every top-level variable's sizes are checked against the file.
+void checkMat5(const fs::path& file) {
+  const std::string bytes = util::readInputFile(file);
+  const auto* d = reinterpret_cast<const unsigned char*>(bytes.data());
+  const std::size_t size = bytes.size();
+  if (size < 128 || d[126] != 'I' || d[127] != 'M') {
+    throw InputError(file, "not a little-endian MATLAB v5 file (MAT-file header missing)");
+  }
+  std::size_t p = 128;
+  while (p + 8 <= size) {
+    const std::uint32_t type = le32(d + p);
+    const std::uint64_t n = le32(d + p + 4);
+    if (type >> 16) throw InputError(file, "MATLAB file has a malformed top-level element");
+    if (n > size - p - 8) throw InputError(file, "MATLAB variable runs past the end of the file (truncated?)");
+    const unsigned char* body = d + p + 8;
+    if (type == 14) {  // miMATRIX
+      checkMatrixHeader(file, d + p, static_cast<std::size_t>(8 + n), n);
+    } else if (type == 15) {  // miCOMPRESSED: inflate the variable's header only
+      unsigned char head[96] = {};
+      z_stream z{};
+      if (inflateInit(&z) != Z_OK) throw InputError(file, "cannot inflate a compressed MATLAB variable");
+      z.next_in = const_cast<unsigned char*>(body);
+      z.avail_in = static_cast<uInt>(n);
+      z.next_out = head;
+      z.avail_out = sizeof head;
+      const int rc = inflate(&z, Z_SYNC_FLUSH);
+      const std::size_t got = sizeof head - z.avail_out;
+      inflateEnd(&z);
+      if (rc != Z_OK && rc != Z_STREAM_END) throw InputError(file, "compressed MATLAB variable is corrupt");
+      if (got < 8 || le32(head) != 14) throw InputError(file, "compressed MATLAB element is not a variable");
+      checkMatrixHeader(file, head, got, le32(head + 4));
+    }
+    p += 8 + static_cast<std::size_t>(n);
+    if (type != 15) p = (p + 7) & ~std::size_t{7};  // uncompressed elements are 8-byte aligned
+  }
+}
+
 }  // namespace
 
 YcbMeta readYcbMeta(const fs::path& file) {
   if (!fs::exists(file)) throw InputError(file, "meta file not found");
+  checkMat5(file);
   std::unique_ptr<mat_t, MatCloser> mat(Mat_Open(file.string().c_str(), MAT_ACC_RDONLY));
   if (!mat) throw InputError(file, "not a readable MATLAB file");
   YcbMeta meta;

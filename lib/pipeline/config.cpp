@@ -1,5 +1,6 @@
 #include "instamap/pipeline/config.hpp"
 
+#include <cmath>
 #include <iomanip>
 #include <sstream>
 #include <stdexcept>
@@ -9,110 +10,124 @@
 namespace instamap::pipeline {
 namespace {
 
-/// One visitor interface for writing, reading and describing fields.
+/// The valid values of a numeric parameter: lo..hi, either end open.
+struct Range {
+  double lo, hi;
+  bool lo_open = false, hi_open = false;
+  bool contains(double x) const {
+    return std::isfinite(x) && (lo_open ? x > lo : x >= lo) && (hi_open ? x < hi : x <= hi);
+  }
+  std::string text() const {
+    std::ostringstream s;
+    s << (lo_open ? '(' : '[') << lo << ", " << hi << (hi_open ? ')' : ']');
+    return s.str();
+  }
+};
+
+/// One visitor interface for writing, reading, checking and describing fields.
 struct Visitor {
   virtual ~Visitor() = default;
   virtual void section(const char* name) = 0;
-  virtual void field(const char* name, double& v, const char* help) = 0;
-  virtual void field(const char* name, int& v, const char* help) = 0;
+  virtual void field(const char* name, double& v, const char* help, Range r) = 0;
+  virtual void field(const char* name, int& v, const char* help, Range r) = 0;
   virtual void field(const char* name, bool& v, const char* help) = 0;
-  virtual void field(const char* name, std::size_t& v, const char* help) = 0;
-  void field(const char* name, std::array<int, 3>& v, const char* help) {
+  virtual void field(const char* name, std::size_t& v, const char* help, Range r) = 0;
+  void field(const char* name, std::array<int, 3>& v, const char* help, Range r) {
     // Exposed as three fields: finest, middle, coarsest level.
     const std::string base(name);
     const std::string n0 = base + "_level0", n1 = base + "_level1", n2 = base + "_level2";
     const std::string h = std::string(help);
-    field(n0.c_str(), v[0], (h + " (level 0, finest)").c_str());
-    field(n1.c_str(), v[1], (h + " (level 1)").c_str());
-    field(n2.c_str(), v[2], (h + " (level 2, coarsest)").c_str());
+    field(n0.c_str(), v[0], (h + " (level 0, finest)").c_str(), r);
+    field(n1.c_str(), v[1], (h + " (level 1)").c_str(), r);
+    field(n2.c_str(), v[2], (h + " (level 2, coarsest)").c_str(), r);
   }
 };
 
 void visitAll(Visitor& v, MapperConfig& c) {
   v.section("preprocess");
   auto& p = c.preprocess;
-  v.field("min_depth", p.min_depth, "metres; closer depth is invalid");
-  v.field("max_depth", p.max_depth, "metres; depth cutoff");
-  v.field("bilateral_radius", p.bilateral_radius, "bilateral filter half window (pixels)");
-  v.field("bilateral_sigma_space", p.bilateral_sigma_space, "bilateral spatial sigma (pixels)");
-  v.field("bilateral_sigma_depth", p.bilateral_sigma_depth, "bilateral range sigma (metres)");
-  v.field("pyramid_depth_gate", p.pyramid_depth_gate, "metres; depth downsampling ignores block members farther than this");
+  v.field("min_depth", p.min_depth, "metres; closer depth is invalid", {0, 20});
+  v.field("max_depth", p.max_depth, "metres; depth cutoff", {0, 50, true});
+  v.field("bilateral_radius", p.bilateral_radius, "bilateral filter half window (pixels)", {0, 10});
+  v.field("bilateral_sigma_space", p.bilateral_sigma_space, "bilateral spatial sigma (pixels)", {0, 100, true});
+  v.field("bilateral_sigma_depth", p.bilateral_sigma_depth, "bilateral range sigma (metres)", {0, 1, true});
+  v.field("pyramid_depth_gate", p.pyramid_depth_gate, "metres; depth downsampling ignores block members farther than this", {0, 1, true});
 
   v.section("map");
   auto& m = c.map;
-  v.field("capacity", m.capacity, "maximum number of surfels");
-  v.field("cell_size", m.cell_size, "spatial index cell edge (metres)");
-  v.field("stable_confidence", m.stable_confidence, "c_stable: surfels above this confidence are stable");
-  v.field("unstable_timeout", m.unstable_timeout, "frames an unstable surfel may go without an update");
-  v.field("active_window", m.active_window, "delta_t: surfels not updated for this many frames are inactive (object surfels never)");
-  v.field("object_probability", m.object_probability, "a labelled surfel belongs to its instance when its averaged p_o reaches this (or refinement assigned it)");
+  v.field("capacity", m.capacity, "maximum number of surfels", {1, 1e9});
+  v.field("cell_size", m.cell_size, "spatial index cell edge (metres)", {0.01, 10});
+  v.field("stable_confidence", m.stable_confidence, "c_stable: surfels above this confidence are stable", {0, 1e6, true});
+  v.field("unstable_timeout", m.unstable_timeout, "frames an unstable surfel may go without an update", {1, 1e6});
+  v.field("active_window", m.active_window, "delta_t: surfels not updated for this many frames are inactive (object surfels never)", {1, 1e9});
+  v.field("object_probability", m.object_probability, "a labelled surfel belongs to its instance when its averaged p_o reaches this (or refinement assigned it)", {0, 1, true});
 
   v.section("render");
   auto& r = c.render;
-  v.field("near", r.near, "metres");
-  v.field("far", r.far, "metres; frustum culling distance");
-  v.field("max_splat_radius_px", r.max_splat_radius_px, "largest projected disc radius (pixels)");
+  v.field("near", r.near, "metres", {0, 10, true});
+  v.field("far", r.far, "metres; frustum culling distance", {0, 100, true});
+  v.field("max_splat_radius_px", r.max_splat_radius_px, "largest projected disc radius (pixels)", {1, 64});
 
   v.section("tracker");
   auto& t = c.tracker;
-  v.field("iterations", t.iterations, "Gauss-Newton iterations");
-  v.field("icp_max_distance", t.icp_max_distance, "metres; ICP pairs farther apart are rejected");
-  v.field("icp_max_angle_deg", t.icp_max_angle_deg, "degrees; ICP pairs with normals further apart are rejected");
-  v.field("rgb_min_gradient", t.rgb_min_gradient, "intensity per pixel; weaker model gradients do not count");
-  v.field("rgb_depth_gate", t.rgb_depth_gate, "metres; photometric pairs whose depths differ more are occluded");
-  v.field("rgb_huber_k", t.rgb_huber_k, "Huber threshold in RMS units of the photometric residual");
-  v.field("rgb_initial_sigma", t.rgb_initial_sigma, "photometric RMS assumed before the first iteration");
-  v.field("min_inlier_fraction", t.min_inlier_fraction, "share of level-0 pixels that must be ICP inliers");
-  v.field("max_translation", t.max_translation, "metres per frame; larger steps mark the frame lost");
-  v.field("max_rotation_deg", t.max_rotation_deg, "degrees per frame; larger steps mark the frame lost");
-  v.field("convergence", t.convergence, "a level stops when |xi| falls below this");
+  v.field("iterations", t.iterations, "Gauss-Newton iterations", {0, 100});
+  v.field("icp_max_distance", t.icp_max_distance, "metres; ICP pairs farther apart are rejected", {0, 10, true});
+  v.field("icp_max_angle_deg", t.icp_max_angle_deg, "degrees; ICP pairs with normals further apart are rejected", {0, 180, true});
+  v.field("rgb_min_gradient", t.rgb_min_gradient, "intensity per pixel; weaker model gradients do not count", {0, 10});
+  v.field("rgb_depth_gate", t.rgb_depth_gate, "metres; photometric pairs whose depths differ more are occluded", {0, 10, true});
+  v.field("rgb_huber_k", t.rgb_huber_k, "Huber threshold in RMS units of the photometric residual", {0, 100, true});
+  v.field("rgb_initial_sigma", t.rgb_initial_sigma, "photometric RMS assumed before the first iteration", {0, 10, true});
+  v.field("min_inlier_fraction", t.min_inlier_fraction, "share of level-0 pixels that must be ICP inliers", {0, 1});
+  v.field("max_translation", t.max_translation, "metres per frame; larger steps mark the frame lost", {0, 100, true});
+  v.field("max_rotation_deg", t.max_rotation_deg, "degrees per frame; larger steps mark the frame lost", {0, 180, true});
+  v.field("convergence", t.convergence, "a level stops when |xi| falls below this", {0, 1});
 
   v.section("fusion");
   auto& f = c.fusion;
-  v.field("confidence_sigma", f.confidence_sigma, "sigma of the radial measurement confidence");
-  v.field("depth_window", f.depth_window, "metres; association depth window ...");
-  v.field("depth_window_quadratic", f.depth_window_quadratic, "... plus this times depth^2");
-  v.field("normal_angle_deg", f.normal_angle_deg, "degrees; association normal window");
-  v.field("max_radius_growth", f.max_radius_growth, "skip the geometric update when the new radius exceeds this times the old");
-  v.field("min_incidence_cos", f.min_incidence_cos, "radius clamp at grazing angles");
-  v.field("max_radius", f.max_radius, "metres");
+  v.field("confidence_sigma", f.confidence_sigma, "sigma of the radial measurement confidence", {0, 100, true});
+  v.field("depth_window", f.depth_window, "metres; association depth window ...", {0, 1});
+  v.field("depth_window_quadratic", f.depth_window_quadratic, "... plus this times depth^2", {0, 1});
+  v.field("normal_angle_deg", f.normal_angle_deg, "degrees; association normal window", {0, 180, true});
+  v.field("max_radius_growth", f.max_radius_growth, "skip the geometric update when the new radius exceeds this times the old", {1, 100});
+  v.field("min_incidence_cos", f.min_incidence_cos, "radius clamp at grazing angles", {0, 1, true});
+  v.field("max_radius", f.max_radius, "metres", {0, 1, true});
   v.field("free_space_removal", f.free_space_removal, "remove unstable surfels seen through");
   v.field("merge_redundant", f.merge_redundant, "merge unstable surfels into coinciding stable ones");
-  v.field("merge_distance", f.merge_distance, "... closer than this times the stable surfel's radius");
+  v.field("merge_distance", f.merge_distance, "... closer than this times the stable surfel's radius", {0, 10});
   v.field("label_vote", f.label_vote, "instance labels change by majority vote (false: the latest mask's label wins)");
 
   v.section("pipeline");
   auto& q = c.pipeline;
-  v.field("rgb_weight", q.rgb_weight, "constant photometric weight w_rgb");
-  v.field("min_stable_coverage", q.min_stable_coverage, "predict from all active surfels when stable ones cover less than this share");
+  v.field("rgb_weight", q.rgb_weight, "constant photometric weight w_rgb", {0, 1e6});
+  v.field("min_stable_coverage", q.min_stable_coverage, "predict from all active surfels when stable ones cover less than this share", {0, 1});
   v.field("constant_velocity", q.constant_velocity, "initial guess from the last inter-frame motion");
 
   v.section("semantics");
   auto& a = c.semantics.association;
-  v.field("overlap_threshold", a.overlap_threshold, "a mask joins the instance with the largest U = |M and M^| / |M^| above this");
-  v.field("mask_threshold", a.mask_threshold, "soft-mask probability above which a pixel is in the mask");
-  v.field("min_score", a.min_score, "detections scoring less are ignored");
-  v.field("min_mask_pixels", a.min_mask_pixels, "masks with fewer pixels join no instance");
-  v.field("min_observations", c.semantics.min_observations, "instances detected in fewer frames are left out of the outputs (false positives)");
+  v.field("overlap_threshold", a.overlap_threshold, "a mask joins the instance with the largest U = |M and M^| / |M^| above this", {0, 1, false, true});
+  v.field("mask_threshold", a.mask_threshold, "soft-mask probability above which a pixel is in the mask", {0, 1, false, true});
+  v.field("min_score", a.min_score, "detections scoring less are ignored", {0, 1});
+  v.field("min_mask_pixels", a.min_mask_pixels, "masks with fewer pixels join no instance", {1, 1e9});
+  v.field("min_observations", c.semantics.min_observations, "instances detected in fewer frames are left out of the outputs (false positives)", {1, 1e6});
   auto& b = c.semantics.refinement;
   v.field("refine", b.enabled, "boundary refinement on (--no-refine turns it off)");
-  v.field("refine_p_low", b.p_low, "boundary candidates have refine_p_low < p_o < refine_p_high");
-  v.field("refine_p_high", b.p_high, "see refine_p_low");
-  v.field("refine_pixel_threshold", b.pixel_threshold, "theta grows only when the surfel's pixel has p_o above this ...");
-  v.field("refine_neighbourhood_px", b.neighbourhood_px, "... and an object pixel lies within this many pixels");
-  v.field("refine_window", b.window, "n: frames per decision (1..254)");
-  v.field("refine_sigma", b.sigma, "sigma_object: theta needed at the end of the window to assign the surfel");
-  v.field("refine_assign_radius_px", b.assign_radius_px, "search radius (pixels) for the closest instance at assignment");
+  v.field("refine_p_low", b.p_low, "boundary candidates have refine_p_low < p_o < refine_p_high", {0, 1});
+  v.field("refine_p_high", b.p_high, "see refine_p_low", {0, 1});
+  v.field("refine_pixel_threshold", b.pixel_threshold, "theta grows only when the surfel's pixel has p_o above this ...", {0, 1});
+  v.field("refine_neighbourhood_px", b.neighbourhood_px, "... and an object pixel lies within this many pixels", {1, 32});
+  v.field("refine_window", b.window, "n: frames per decision (1..254)", {1, 254});
+  v.field("refine_sigma", b.sigma, "sigma_object: theta needed at the end of the window to assign the surfel", {0, 254});
+  v.field("refine_assign_radius_px", b.assign_radius_px, "search radius (pixels) for the closest instance at assignment", {0, 64});
 }
 
 struct Writer : Visitor {
   json::Value doc = json::Value(json::Object{});
   void section(const char* n) override { doc.set(n, json::Value(json::Object{})); }
   json::Value& sec() { return doc.asObject().back().second; }  // the section just opened
-  void field(const char* n, double& v, const char*) override { sec().set(n, v); }
-  void field(const char* n, int& v, const char*) override { sec().set(n, v); }
+  void field(const char* n, double& v, const char*, Range) override { sec().set(n, v); }
+  void field(const char* n, int& v, const char*, Range) override { sec().set(n, v); }
   void field(const char* n, bool& v, const char*) override { sec().set(n, v); }
-  void field(const char* n, std::size_t& v, const char*) override { sec().set(n, v); }
+  void field(const char* n, std::size_t& v, const char*, Range) override { sec().set(n, v); }
   using Visitor::field;
 };
 
@@ -135,15 +150,17 @@ struct Reader : Visitor {
   [[noreturn]] void bad(const char* n, const char* what) {
     throw InputError(source + ": " + cur + "." + n + " must be " + what);
   }
-  void field(const char* n, double& v, const char*) override {
+  void field(const char* n, double& v, const char*, Range) override {
     if (const auto* x = get(n)) {
       if (!x->isNumber()) bad(n, "a number");
       v = x->asNumber();
     }
   }
-  void field(const char* n, int& v, const char*) override {
+  void field(const char* n, int& v, const char*, Range) override {
     if (const auto* x = get(n)) {
-      if (!x->isNumber() || x->asNumber() != static_cast<double>(static_cast<int>(x->asNumber()))) bad(n, "an integer");
+      if (!x->isNumber() || !(std::abs(x->asNumber()) < 2e9) ||
+          x->asNumber() != static_cast<double>(static_cast<int>(x->asNumber())))
+        bad(n, "an integer");
       v = static_cast<int>(x->asNumber());
     }
   }
@@ -153,13 +170,32 @@ struct Reader : Visitor {
       v = x->asBool();
     }
   }
-  void field(const char* n, std::size_t& v, const char*) override {
+  void field(const char* n, std::size_t& v, const char*, Range) override {
     if (const auto* x = get(n)) {
-      if (!x->isNumber() || x->asNumber() < 0 || x->asNumber() != static_cast<double>(static_cast<long long>(x->asNumber())))
+      if (!x->isNumber() || !(x->asNumber() >= 0 && x->asNumber() < 9e15) ||
+          x->asNumber() != static_cast<double>(static_cast<long long>(x->asNumber())))
         bad(n, "a non-negative integer");
       v = static_cast<std::size_t>(x->asNumber());
     }
   }
+  using Visitor::field;
+};
+
+/// Checks every numeric value against its range (whatever set it).
+struct Checker : Visitor {
+  std::string source, cur;
+  explicit Checker(std::string s) : source(std::move(s)) {}
+  void section(const char* n) override { cur = n; }
+  void check(const char* n, double x, Range r) const {
+    if (r.contains(x)) return;
+    std::ostringstream v;
+    v << x;
+    throw InputError(source + ": " + cur + "." + n + " is " + v.str() + "; it must be in " + r.text());
+  }
+  void field(const char* n, double& v, const char*, Range r) override { check(n, v, r); }
+  void field(const char* n, int& v, const char*, Range r) override { check(n, v, r); }
+  void field(const char*, bool&, const char*) override {}
+  void field(const char* n, std::size_t& v, const char*, Range r) override { check(n, static_cast<double>(v), r); }
   using Visitor::field;
 };
 
@@ -168,16 +204,17 @@ struct Describer : Visitor {
   std::string cur;
   void section(const char* n) override { cur = n; }
   template <typename T>
-  void row(const char* n, const T& v, const char* help) {
+  void row(const char* n, const T& v, const std::string& range, const char* help) {
     std::ostringstream key, val;
     key << cur << '.' << n;
     val << v;
-    out << std::left << std::setw(38) << key.str() << ' ' << std::setw(10) << val.str() << ' ' << help << '\n';
+    out << std::left << std::setw(38) << key.str() << ' ' << std::setw(10) << val.str() << ' ' << std::setw(14) << range
+        << ' ' << help << '\n';
   }
-  void field(const char* n, double& v, const char* h) override { row(n, v, h); }
-  void field(const char* n, int& v, const char* h) override { row(n, v, h); }
-  void field(const char* n, bool& v, const char* h) override { row(n, v ? "true" : "false", h); }
-  void field(const char* n, std::size_t& v, const char* h) override { row(n, v, h); }
+  void field(const char* n, double& v, const char* h, Range r) override { row(n, v, r.text(), h); }
+  void field(const char* n, int& v, const char* h, Range r) override { row(n, v, r.text(), h); }
+  void field(const char* n, bool& v, const char* h) override { row(n, v ? "true" : "false", "true|false", h); }
+  void field(const char* n, std::size_t& v, const char* h, Range r) override { row(n, v, r.text(), h); }
   using Visitor::field;
 };
 
@@ -194,11 +231,6 @@ void applyConfigJson(MapperConfig& config, const json::Value& doc, const std::st
   if (!doc.isObject()) throw InputError(source + ": the configuration must be a JSON object");
   Reader r(doc, source);
   visitAll(r, config);
-  const auto& rf = config.semantics.refinement;
-  if (rf.window < 1 || rf.window > 254) throw InputError(source + ": semantics.refine_window must be in 1..254");
-  if (rf.sigma < 0) throw InputError(source + ": semantics.refine_sigma must be non-negative");
-  const auto& as = config.semantics.association;
-  if (!(as.mask_threshold >= 0.0 && as.mask_threshold < 1.0)) throw InputError(source + ": semantics.mask_threshold must be in [0, 1)");
   // Unknown keys are mistakes (typos would otherwise be ignored silently).
   const json::Value known = configToJson(config);
   for (const auto& [sec, fields] : doc.asObject()) {
@@ -209,6 +241,22 @@ void applyConfigJson(MapperConfig& config, const json::Value& doc, const std::st
       if (!ks->find(name)) throw InputError(source + ": unknown parameter '" + sec + "." + name + "'");
     }
   }
+  validateConfig(config, source);
+}
+
+void validateConfig(const MapperConfig& config, const std::string& source) {
+  MapperConfig c = config;
+  Checker check(source);
+  visitAll(check, c);
+  auto need = [&](bool ok, const std::string& what) {
+    if (!ok) throw InputError(source + ": " + what);
+  };
+  need(c.preprocess.min_depth < c.preprocess.max_depth, "preprocess.min_depth must be less than preprocess.max_depth");
+  need(c.render.near < c.render.far, "render.near must be less than render.far");
+  need(c.semantics.refinement.p_low < c.semantics.refinement.p_high,
+       "semantics.refine_p_low must be less than semantics.refine_p_high");
+  const auto& it = c.tracker.iterations;
+  need(it[0] + it[1] + it[2] > 0, "tracker.iterations_level0..2 are all 0: no level would be tracked");
 }
 
 void loadConfigFile(MapperConfig& config, const std::filesystem::path& file) {

@@ -2,6 +2,7 @@
 
 #include <chrono>
 
+#include "instamap/core/error.hpp"
 #include "instamap/core/se3.hpp"
 
 namespace instamap::pipeline {
@@ -17,9 +18,19 @@ double coverage(const map::RenderedModel& m) {
 
 }  // namespace
 
+namespace {
+
+const MapperConfig& checkedConfig(const MapperConfig& config, int width, int height) {
+  validateConfig(config);
+  if (const std::string p = imageSizeProblem(width, height); !p.empty()) throw InputError("Mapper: " + p);
+  return config;
+}
+
+}  // namespace
+
 Mapper::Mapper(const MapperConfig& config, const CameraModel& camera, int width, int height,
                std::unique_ptr<tracking::RgbWeightProvider> rgb_weight)
-    : config_(config),
+    : config_(checkedConfig(config, width, height)),
       preprocessor_(config.preprocess, camera.K, camera.depth_units_per_metre),
       map_(config.map),
       renderer_(config.render, camera.K, width, height),

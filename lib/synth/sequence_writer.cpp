@@ -8,6 +8,9 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "instamap/core/error.hpp"
+#include "instamap/io/image_file.hpp"
+#include "instamap/io/run_folder.hpp"
+#include "instamap/util/atomic_file.hpp"
 #include "instamap/io/ply.hpp"
 #include "instamap/io/trajectory_io.hpp"
 #include "instamap/util/json.hpp"
@@ -23,21 +26,7 @@ void makeDir(const fs::path& d) {
   if (ec) throw InputError(d, "cannot create folder: " + ec.message());
 }
 
-void writePng(const fs::path& file, const cv::Mat& img) {
-  bool ok = false;
-  try {
-    ok = cv::imwrite(file.string(), img, {cv::IMWRITE_PNG_COMPRESSION, 1});
-  } catch (const cv::Exception&) {
-    ok = false;
-  }
-  if (!ok) throw InputError(file, "cannot write image");
-}
-
-std::ofstream openText(const fs::path& file) {
-  std::ofstream out(file, std::ios::trunc);
-  if (!out) throw InputError(file, "cannot open for writing");
-  return out;
-}
+void writePng(const fs::path& file, const cv::Mat& img) { io::writeImage(file, img, {cv::IMWRITE_PNG_COMPRESSION, 1}); }
 
 }  // namespace
 
@@ -54,7 +43,13 @@ std::string frameStamp(const SynthConfig& c, int i) {
 
 SynthSummary writeSyntheticSequence(const fs::path& out, const SynthConfig& cfg) {
   if (cfg.frames < 1) throw InputError("--frames: must be at least 1");
-  if (cfg.width < 16 || cfg.height < 16) throw InputError("synthetic image size must be at least 16x16");
+  if (cfg.width < kMinImageSide || cfg.height < kMinImageSide || cfg.width > kMaxImageSide || cfg.height > kMaxImageSide) {
+    throw InputError("synthetic image size " + std::to_string(cfg.width) + "x" + std::to_string(cfg.height) +
+                     " is outside " + std::to_string(kMinImageSide) + ".." + std::to_string(kMaxImageSide) +
+                     " pixels per side");
+  }
+  // A new or empty folder only: a sequence is never written over anything.
+  io::OutputFolder folder = io::OutputFolder::prepare(out, io::sequenceLayout(), {}, false);
   const auto t0 = std::chrono::steady_clock::now();
   for (const char* sub : {"rgb", "depth", "labels", "models", "predictions"}) makeDir(out / sub);
   const Scene scene = makeDefaultScene();
@@ -114,29 +109,36 @@ SynthSummary writeSyntheticSequence(const fs::path& out, const SynthConfig& cfg)
   table.set("instances", instances);
   json::writeFile(out / "instances.json", table);
   if (cfg.stretches.any()) {
-    auto st = openText(out / "stretches.txt");
-    st << "# frame kind (hard photometric stretches; none = unchanged)\n";
-    for (int i = 0; i < cfg.frames; ++i) st << i << ' ' << stretchName(plan[static_cast<std::size_t>(i)]) << '\n';
+    util::AtomicFile st(out / "stretches.txt");
+    st.stream() << "# frame kind (hard photometric stretches; none = unchanged)\n";
+    for (int i = 0; i < cfg.frames; ++i) st.stream() << i << ' ' << stretchName(plan[static_cast<std::size_t>(i)]) << '\n';
+    st.commit();
   }
   {
-    auto cam = openText(out / "camera.txt");
-    cam.precision(10);
-    cam << rc.K.fx << ' ' << rc.K.fy << ' ' << rc.K.cx << ' ' << rc.K.cy << ' ' << rc.depth_units_per_metre << '\n';
+    util::AtomicFile cam(out / "camera.txt");
+    cam.stream().precision(10);
+    cam.stream() << rc.K.fx << ' ' << rc.K.fy << ' ' << rc.K.cx << ' ' << rc.K.cy << ' ' << rc.depth_units_per_metre << '\n';
+    cam.commit();
   }
   {
-    auto rgb = openText(out / "rgb.txt"), depth = openText(out / "depth.txt"), assoc = openText(out / "associations.txt");
-    rgb << "# color images\n# synthetic sequence written by instamap synth (seed " << cfg.seed << ")\n# timestamp filename\n";
-    depth << "# depth maps\n# synthetic sequence written by instamap synth (seed " << cfg.seed << ")\n# timestamp filename\n";
+    util::AtomicFile rgb(out / "rgb.txt"), depth(out / "depth.txt"), assoc(out / "associations.txt");
+    rgb.stream() << "# color images\n# synthetic sequence written by instamap synth (seed " << cfg.seed << ")\n# timestamp filename\n";
+    depth.stream() << "# depth maps\n# synthetic sequence written by instamap synth (seed " << cfg.seed << ")\n# timestamp filename\n";
     for (const auto& s : stamps) {
-      rgb << s << " rgb/" << s << ".png\n";
-      depth << s << " depth/" << s << ".png\n";
-      assoc << s << " rgb/" << s << ".png " << s << " depth/" << s << ".png\n";
+      rgb.stream() << s << " rgb/" << s << ".png\n";
+      depth.stream() << s << " depth/" << s << ".png\n";
+      assoc.stream() << s << " rgb/" << s << ".png " << s << " depth/" << s << ".png\n";
     }
+    rgb.commit();
+    depth.commit();
+    assoc.commit();
   }
   {
-    io::TrajectoryWriter gt(out / "groundtruth.txt");
-    for (std::size_t i = 0; i < poses.size(); ++i) gt.write(0.0, poses[i], stamps[i]);
+    Trajectory gt;
+    for (std::size_t i = 0; i < poses.size(); ++i) gt.push_back({std::stod(stamps[i]), poses[i]});
+    io::writeTrajectory(out / "groundtruth.txt", gt, stamps);
   }
+  folder.finish();
   SynthSummary s;
   s.frames = cfg.frames;
   s.objects = scene.instanceCount();

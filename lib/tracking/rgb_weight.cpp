@@ -30,8 +30,7 @@ namespace {
 
 std::vector<double> numbers(const json::Value& v, const std::filesystem::path& file, const char* key, std::size_t n) {
   std::vector<double> out;
-  for (const auto& x : v.at(key).asArray()) {
-    const double d = x.asNumber();
+  for (const double d : v.numbersAt(key)) {
     if (!std::isfinite(d)) throw InputError(file, std::string("'") + key + "' has a non-finite value");
     out.push_back(d);
   }
@@ -48,7 +47,8 @@ RgbWeightModel readRgbWeightModel(const std::filesystem::path& file) {
   const json::Value doc = json::parseFile(file);
   RgbWeightModel m;
   try {
-    for (const auto& f : doc.at("features").asArray()) m.features.push_back(f.asString());
+    if (!doc.isObject()) throw std::runtime_error("the model must be a JSON object");
+    m.features = doc.stringsAt("features");
     if (m.features != rgbFeatureNames()) {
       throw InputError(file, "'features' differ from this version's (" + std::to_string(rgbFeatureNames().size()) +
                                  " features starting " + rgbFeatureNames().front() + ")");
@@ -59,8 +59,8 @@ RgbWeightModel readRgbWeightModel(const std::filesystem::path& file) {
     m.coefficients = numbers(doc, file, "coefficients", n);
     for (double s : m.scale)
       if (!(s > 0)) throw InputError(file, "'scale' values must be positive");
-    m.intercept = doc.at("intercept").asNumber();
-    m.w_max = doc.at("w_max").asNumber();
+    m.intercept = doc.numberAt("intercept");
+    m.w_max = doc.numberAt("w_max");
     if (!std::isfinite(m.intercept) || !(m.w_max >= 0) || !std::isfinite(m.w_max))
       throw InputError(file, "'intercept' must be finite and 'w_max' non-negative");
     if (const json::Value* t = doc.find("training")) m.training = *t;

@@ -7,6 +7,8 @@
 #include <stdexcept>
 
 #include "instamap/core/error.hpp"
+#include "instamap/util/atomic_file.hpp"
+#include "instamap/util/input_file.hpp"
 
 namespace instamap::json {
 namespace {
@@ -83,7 +85,14 @@ private:
     while (true) {
       skipSpace();
       if (pos_ >= s_.size() || s_[pos_] != '"') fail("expected a string key");
+      const std::size_t key_pos = pos_;
       std::string key = parseString();
+      for (const auto& kv : obj) {
+        if (kv.first == key) {
+          pos_ = key_pos;
+          fail("duplicate key '" + key + "'");
+        }
+      }
       skipSpace();
       if (!consume(':')) fail("expected ':' after key");
       skipSpace();
@@ -350,30 +359,54 @@ std::string Value::dump(int indent) const {
 Value parse(const std::string& text) { return Parser(text).parseDocument(); }
 
 Value parseFile(const std::filesystem::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in) {
-    throw InputError(file, std::filesystem::exists(file) ? "cannot open file" : "file not found");
-  }
-  std::ostringstream ss;
-  ss << in.rdbuf();
+  std::string text = util::readInputFile(file);
+  util::stripUtf8Bom(text);
   try {
-    return parse(ss.str());
+    return parse(text);
   } catch (const std::runtime_error& e) {
     throw InputError(file, std::string("invalid JSON: ") + e.what());
   }
 }
 
 void writeFile(const std::filesystem::path& file, const Value& value, int indent) {
-  const std::filesystem::path tmp = file.string() + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw InputError(file, "cannot open for writing");
-    out << value.dump(indent) << '\n';
-    if (!out) throw InputError(file, "write failed");
+  util::writeFileAtomically(file, value.dump(indent) + '\n');
+}
+
+double Value::numberAt(const std::string& key) const {
+  const Value& v = at(key);
+  if (!v.isNumber()) throw std::runtime_error("'" + key + "' must be a number");
+  return v.asNumber();
+}
+const std::string& Value::stringAt(const std::string& key) const {
+  const Value& v = at(key);
+  if (!v.isString()) throw std::runtime_error("'" + key + "' must be a string");
+  return v.asString();
+}
+const Array& Value::arrayAt(const std::string& key) const {
+  const Value& v = at(key);
+  if (!v.isArray()) throw std::runtime_error("'" + key + "' must be an array");
+  return v.asArray();
+}
+const Object& Value::objectAt(const std::string& key) const {
+  const Value& v = at(key);
+  if (!v.isObject()) throw std::runtime_error("'" + key + "' must be an object");
+  return v.asObject();
+}
+std::vector<double> Value::numbersAt(const std::string& key) const {
+  std::vector<double> out;
+  for (const Value& x : arrayAt(key)) {
+    if (!x.isNumber()) throw std::runtime_error("'" + key + "' must hold only numbers");
+    out.push_back(x.asNumber());
   }
-  std::error_code ec;
-  std::filesystem::rename(tmp, file, ec);
-  if (ec) throw InputError(file, "cannot write: " + ec.message());
+  return out;
+}
+std::vector<std::string> Value::stringsAt(const std::string& key) const {
+  std::vector<std::string> out;
+  for (const Value& x : arrayAt(key)) {
+    if (!x.isString()) throw std::runtime_error("'" + key + "' must hold only strings");
+    out.push_back(x.asString());
+  }
+  return out;
 }
 
 }  // namespace instamap::json

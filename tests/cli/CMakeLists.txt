@@ -18,13 +18,16 @@ function(cli_test name)
     set(T_LABELS unit)
   endif()
   set_tests_properties(cli.${name} PROPERTIES LABELS "${T_LABELS}")
-  if(T_FIXTURES)
-    set_tests_properties(cli.${name} PROPERTIES FIXTURES_REQUIRED "${T_FIXTURES}")
-  endif()
+  # Every CLI test starts from an empty work folder (commands refuse to write
+  # over earlier outputs, so a second ctest run must not find the first's).
+  set_tests_properties(cli.${name} PROPERTIES FIXTURES_REQUIRED "cli_clean;${T_FIXTURES}")
   if(T_SETUP)
     set_tests_properties(cli.${name} PROPERTIES FIXTURES_SETUP ${T_SETUP})
   endif()
 endfunction()
+
+add_test(NAME cli.clean COMMAND ${CMAKE_COMMAND} -E rm -rf ${W})
+set_tests_properties(cli.clean PROPERTIES FIXTURES_SETUP cli_clean LABELS unit)
 
 cli_test(no_command EXIT 2 STDOUT "" CMD)
 cli_test(help EXIT 0 STDOUT "commands:.*synth.*eval" CMD --help)
@@ -103,7 +106,7 @@ find_program(INSTAMAP_PYTHON python3 PATHS /usr/bin NO_DEFAULT_PATH REQUIRED)
 add_test(NAME cli.export_maskrcnn
          COMMAND ${CMAKE_COMMAND} -DPYTHON=${INSTAMAP_PYTHON} -DSCRIPT=${PROJECT_SOURCE_DIR}/scripts/export_maskrcnn.py
                  -DCLI=${CLI} -DWORK=${W}/exporter -P ${CMAKE_CURRENT_SOURCE_DIR}/run_exporter.cmake)
-set_tests_properties(cli.export_maskrcnn PROPERTIES LABELS "unit;python" TIMEOUT 300)
+set_tests_properties(cli.export_maskrcnn PROPERTIES LABELS "unit;python" TIMEOUT 300 FIXTURES_REQUIRED cli_clean)
 
 # The learned photometric weight: train on a small sequence with hard stretches, then map with it.
 cli_test(synth_hard EXIT 0 STDOUT "frames 100" SETUP synth_hard
@@ -122,3 +125,7 @@ cli_test(train_weight_no_out EXIT 2 STDERR "missing --out" FIXTURES synth CMD tr
 cli_test(synth_bad_stretch EXIT 2 STDERR "--stretches: expected exposure, blur or low-texture, got 'fog'"
          CMD synth ${W}/x --stretches blur,fog)
 cli_test(help_train_weight EXIT 0 STDOUT "usage: instamap train-weight SEQUENCE\\.\\.\\." CMD train-weight --help)
+
+# Data safety end to end (issue 9): output-folder policy, full disk, bounds, messages.
+add_test(NAME cli.data_safety COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/data_safety_test.sh ${CLI} ${W}/safety)
+set_tests_properties(cli.data_safety PROPERTIES LABELS unit TIMEOUT 600 FIXTURES_REQUIRED cli_clean)

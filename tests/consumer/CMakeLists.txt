@@ -8,9 +8,11 @@ add_test(NAME package.consumer_configure
          COMMAND ${CMAKE_COMMAND} -S ${CMAKE_CURRENT_SOURCE_DIR}/project -B ${cbuild}
                  -DCMAKE_PREFIX_PATH=${prefix} -DCMAKE_BUILD_TYPE=Release)
 add_test(NAME package.consumer_build COMMAND ${CMAKE_COMMAND} --build ${cbuild})
+add_test(NAME package.consumer_clean COMMAND ${CMAKE_COMMAND} -E rm -rf ${CMAKE_CURRENT_BINARY_DIR}/consumer-seq)
+set_tests_properties(package.consumer_clean PROPERTIES FIXTURES_SETUP consumer_clean LABELS "package")
 add_test(NAME package.consumer_run COMMAND ${cbuild}/consumer ${CMAKE_CURRENT_BINARY_DIR}/consumer-seq)
 set_tests_properties(package.install PROPERTIES FIXTURES_SETUP pkg_installed LABELS "package")
 set_tests_properties(package.consumer_configure PROPERTIES FIXTURES_REQUIRED pkg_installed FIXTURES_SETUP pkg_configured LABELS "package")
 set_tests_properties(package.consumer_build PROPERTIES FIXTURES_REQUIRED pkg_configured FIXTURES_SETUP pkg_built LABELS "package")
-set_tests_properties(package.consumer_run PROPERTIES FIXTURES_REQUIRED pkg_built LABELS "package"
+set_tests_properties(package.consumer_run PROPERTIES FIXTURES_REQUIRED "pkg_built;consumer_clean" LABELS "package"
                      PASS_REGULAR_EXPRESSION "consumer ok: 8 frames, ATE 0\\.00[0-9]+ m")

@@ -34,13 +34,13 @@ void expectInputError(F&& f, const std::string& file_part, const std::string& pr
 void makeTinyTum(const fs::path& d) {
   fs::create_directories(d / "rgb");
   fs::create_directories(d / "depth");
-  const cv::Mat rgb(6, 8, CV_8UC3, cv::Scalar(10, 20, 30));
-  const cv::Mat depth(6, 8, CV_16UC1, cv::Scalar(5000));
+  const cv::Mat rgb(16, 16, CV_8UC3, cv::Scalar(10, 20, 30));
+  const cv::Mat depth(16, 16, CV_16UC1, cv::Scalar(5000));
   for (const char* s : {"1.000", "1.033"}) cv::imwrite((d / "rgb" / (std::string(s) + ".png")).string(), rgb);
   for (const char* s : {"1.010", "1.045"}) cv::imwrite((d / "depth" / (std::string(s) + ".png")).string(), depth);
   writeText(d / "rgb.txt", "# color\n1.000 rgb/1.000.png\n1.033 rgb/1.033.png\n");
   writeText(d / "depth.txt", "# depth\n1.010 depth/1.010.png\n1.045 depth/1.045.png\n");
-  writeText(d / "camera.txt", "10 10 3.5 2.5\n");
+  writeText(d / "camera.txt", "10 10 7.5 7.5\n");
 }
 
 }  // namespace
@@ -144,25 +144,62 @@ TEST(SequenceErrors, MissingCorruptAndMismatchedImages) {
     writeText(d / "rgb" / "1.033.png", "this is not a png");
     expectInputError([&] { seq.load(1); }, "1.033.png", "cannot decode image");
   }
-  cv::imwrite((d / "rgb" / "1.033.png").string(), cv::Mat(6, 8, CV_8UC3, cv::Scalar(1, 2, 3)));
-  cv::imwrite((d / "depth" / "1.045.png").string(), cv::Mat(6, 8, CV_8UC1, cv::Scalar(7)));
+  cv::imwrite((d / "rgb" / "1.033.png").string(), cv::Mat(16, 16, CV_8UC3, cv::Scalar(1, 2, 3)));
+  cv::imwrite((d / "depth" / "1.045.png").string(), cv::Mat(16, 16, CV_8UC1, cv::Scalar(7)));
   {
     const auto seq = Sequence::open(d);
     expectInputError([&] { seq.load(1); }, "1.045.png", "8-bit");
   }
-  cv::imwrite((d / "depth" / "1.045.png").string(), cv::Mat(5, 8, CV_16UC1, cv::Scalar(7)));
+  cv::imwrite((d / "depth" / "1.045.png").string(), cv::Mat(5, 16, CV_16UC1, cv::Scalar(7)));
   {
     const auto seq = Sequence::open(d);
-    expectInputError([&] { seq.load(1); }, "1.045.png", "depth is 8x5 but colour");
+    expectInputError([&] { seq.load(1); }, "1.045.png", "depth is 16x5 but colour");
   }
   // Whole sequence at a new size: the frames disagree with the first one.
-  cv::imwrite((d / "depth" / "1.045.png").string(), cv::Mat(4, 6, CV_16UC1, cv::Scalar(7)));
-  cv::imwrite((d / "rgb" / "1.033.png").string(), cv::Mat(4, 6, CV_8UC3, cv::Scalar(1, 2, 3)));
+  cv::imwrite((d / "depth" / "1.045.png").string(), cv::Mat(18, 20, CV_16UC1, cv::Scalar(7)));
+  cv::imwrite((d / "rgb" / "1.033.png").string(), cv::Mat(18, 20, CV_8UC3, cv::Scalar(1, 2, 3)));
   {
     const auto seq = Sequence::open(d);
     seq.load(0);
-    expectInputError([&] { seq.load(1); }, "1.033.png", "but the sequence is 8x6");
+    expectInputError([&] { seq.load(1); }, "1.033.png", "but the sequence is 16x16");
   }
+}
+
+TEST(SequenceErrors, ImagesTooSmallForThePyramid) {
+  TempDir tmp;
+  const fs::path d = tmp / "t";
+  makeTinyTum(d);
+  cv::imwrite((d / "rgb" / "1.000.png").string(), cv::Mat(3, 3, CV_8UC3, cv::Scalar(1, 2, 3)));
+  cv::imwrite((d / "depth" / "1.010.png").string(), cv::Mat(3, 3, CV_16UC1, cv::Scalar(7)));
+  const auto seq = Sequence::open(d);
+  expectInputError([&] { seq.load(0); }, "1.000.png", "image is 3x3; instamap needs 16 to 8192 pixels per side");
+}
+
+TEST(Sequence, BomAndFileNamesWithSpaces) {
+  TempDir tmp;
+  const fs::path d = tmp / "t";
+  makeTinyTum(d);
+  fs::rename(d / "rgb" / "1.000.png", d / "rgb" / "first frame.png");
+  fs::rename(d / "depth" / "1.010.png", d / "depth" / "first depth.png");
+  writeText(d / "rgb.txt", "\xEF\xBB\xBF" "# color\n1.000 rgb/first frame.png\n1.033 rgb/1.033.png\n");
+  writeText(d / "depth.txt", "\xEF\xBB\xBF" "1.010 depth/first depth.png\n1.045 depth/1.045.png\n");
+  {
+    const auto seq = Sequence::open(d);
+    ASSERT_EQ(seq.size(), 2u);
+    EXPECT_EQ(seq.info(0).rgb.filename(), "first frame.png");
+    EXPECT_EQ(seq.load(0).rgb.cols, 16);
+  }
+  writeText(d / "associations.txt", "\xEF\xBB\xBF" "1.000 rgb/first frame.png 1.010 depth/first depth.png\n"
+                                    "1.033 rgb/1.033.png 1.045 depth/1.045.png\n");
+  {
+    const auto seq = Sequence::open(d);
+    ASSERT_EQ(seq.size(), 2u);
+    EXPECT_EQ(seq.info(0).depth.filename(), "first depth.png");
+    EXPECT_EQ(seq.load(0).depth.cols, 16);
+  }
+  // Two numeric columns between file names with spaces: ambiguous, said so.
+  writeText(d / "associations.txt", "1.000 rgb/a 2 b.png 1.010 depth/x.png\n");
+  expectInputError([&] { Sequence::open(d); }, "associations.txt:1", "ambiguous");
 }
 
 TEST(SequenceErrors, StreamRethrowsLoadErrors) {
@@ -178,7 +215,7 @@ TEST(SequenceErrors, StreamRethrowsLoadErrors) {
 TEST(SequenceErrors, IntrinsicsUnfitForImage) {
   TempDir tmp;
   makeTinyTum(tmp / "t");
-  writeText(tmp / "t" / "camera.txt", "10 10 300 200\n");  // principal point outside 8x6
+  writeText(tmp / "t" / "camera.txt", "10 10 300 200\n");  // principal point outside 16x16
   const auto seq = Sequence::open(tmp / "t");
   expectInputError([&] { seq.load(0); }, "1.000.png", "bad intrinsics");
 }

@@ -5,6 +5,14 @@
 
 namespace instamap {
 
+/// Image sides instamap accepts: the 3-level pyramid (1/4 size at the top)
+/// and the bilateral and splat windows need at least 16 pixels; beyond 8192
+/// a frame's planes no longer fit in a sensible amount of memory.
+inline constexpr int kMinImageSide = 16;
+inline constexpr int kMaxImageSide = 8192;
+/// "" when width x height is within those bounds, else the problem.
+std::string imageSizeProblem(int width, int height);
+
 /// Pinhole intrinsics in pixels (TUM convention: pixel centres at integer coordinates).
 struct Intrinsics {
   double fx = 525.0;

@@ -23,6 +23,8 @@ public:
   explicit TrajectoryWriter(const std::filesystem::path& file);
   /// Throws InputError for a non-finite pose (nothing is written for it).
   void write(double timestamp, const Pose& pose, const std::string& stamp_text = {});
+  /// Closes the file and reports a failed flush or close (throws InputError).
+  void close();
   const std::filesystem::path& path() const { return path_; }
 
 private:
@@ -30,7 +32,9 @@ private:
   std::ofstream out_;
 };
 
-/// Writes a whole trajectory.
-void writeTrajectory(const std::filesystem::path& file, const Trajectory& trajectory);
+/// Writes a whole trajectory atomically (complete or absent). `stamp_texts`,
+/// when given, holds one verbatim timestamp per pose.
+void writeTrajectory(const std::filesystem::path& file, const Trajectory& trajectory,
+                     const std::vector<std::string>& stamp_texts = {});
 
 }  // namespace instamap::io

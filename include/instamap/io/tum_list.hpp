@@ -12,10 +12,12 @@ struct ListEntry {
   double timestamp = 0.0;
   std::string stamp_text;  ///< the timestamp exactly as written, kept for output
   std::vector<std::string> fields;  ///< the remaining columns
+  std::string rest;        ///< the text after the timestamp, as written (trimmed): a file name with spaces
   std::size_t line = 0;    ///< 1-based line number, for messages
 };
 
-/// Reads a TUM list. Commas and tabs count as spaces, '#' lines are comments.
+/// Reads a TUM list. Commas and tabs count as spaces, '#' lines are comments,
+/// a UTF-8 byte-order mark at the start is ignored.
 /// Throws InputError naming file and line for a non-numeric or non-finite
 /// timestamp, or when an entry has fewer than min_fields columns after the stamp.
 std::vector<ListEntry> readList(const std::filesystem::path& file, std::size_t min_fields = 1);

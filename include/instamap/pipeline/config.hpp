@@ -42,9 +42,13 @@ json::Value configToJson(const MapperConfig& config);
 /// Applies a (partial) JSON document; unknown sections or fields and values
 /// of the wrong type are errors naming `source` and the key.
 void applyConfigJson(MapperConfig& config, const json::Value& doc, const std::string& source);
-/// Reads a config file (throws InputError).
+/// Checks every parameter against its valid range (shown by describeConfig)
+/// and the relations between them (min_depth < max_depth, near < far, ...);
+/// throws InputError "<source>: <section.field> is <v>; it must be in [lo, hi]".
+void validateConfig(const MapperConfig& config, const std::string& source = "configuration");
+/// Reads and validates a config file (throws InputError).
 void loadConfigFile(MapperConfig& config, const std::filesystem::path& file);
-/// A table: section.field, default, help (for --describe-config and docs).
+/// A table: section.field, default, valid range, help (for --describe-config and docs).
 std::string describeConfig(const MapperConfig& config);
 
 }  // namespace instamap::pipeline

@@ -54,6 +54,13 @@ public:
   const Value* find(const std::string& key) const;
   /// Object member; throws std::runtime_error "missing key '<key>'".
   const Value& at(const std::string& key) const;
+  /// Typed members; throw std::runtime_error naming the key ("'score' must be a number").
+  double numberAt(const std::string& key) const;
+  const std::string& stringAt(const std::string& key) const;
+  const Array& arrayAt(const std::string& key) const;
+  const Object& objectAt(const std::string& key) const;
+  std::vector<double> numbersAt(const std::string& key) const;
+  std::vector<std::string> stringsAt(const std::string& key) const;
   /// Appends or replaces an object member (the value must be an object).
   Value& set(const std::string& key, Value v);
 
@@ -67,11 +74,12 @@ private:
       data_;
 };
 
-/// Parses text; throws std::runtime_error "line L, column C: <problem>".
+/// Parses text (duplicate object keys are errors); throws std::runtime_error
+/// "line L, column C: <problem>".
 Value parse(const std::string& text);
 /// Reads and parses a file; throws InputError "<file>: <problem>".
 Value parseFile(const std::filesystem::path& file);
-/// Writes atomically enough for our use (write then rename); throws InputError.
+/// Writes atomically (util::AtomicFile: complete or absent); throws InputError.
 void writeFile(const std::filesystem::path& file, const Value& value, int indent = 2);
 
 }  // namespace instamap::json

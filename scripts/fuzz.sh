@@ -1,0 +1,41 @@
+#!/usr/bin/env bash
+# Builds the libFuzzer targets (clang, ASan + UBSan, coverage-instrumented
+# library) into build/fuzz and runs each for a bounded time on a working copy
+# of its seed corpus (tests/fuzz/corpus/<target>, plus generated binary seeds).
+# Fails on the first crash, leak, timeout or out-of-memory; the input that
+# caused it is left in build/fuzz/artifacts/.
+#   scripts/fuzz.sh [SECONDS_PER_TARGET] [TARGET...]     (default 25 s, all targets)
+# Longer local runs: scripts/fuzz.sh 1800 ply    (docs/fuzzing.md)
+set -euo pipefail
+root="$(cd "$(dirname "$0")/.." && pwd)"
+seconds="${1:-25}"
+shift || true
+targets=("$@")
+[ ${#targets[@]} -eq 0 ] && targets=(json config rgb_weight_model predictions ply tum camera ycb_meta)
+build="$root/build/fuzz"
+gen=()
+command -v ninja >/dev/null 2>&1 && gen=(-G Ninja)
+CC=clang CXX=clang++ cmake -S "$root" -B "$build" "${gen[@]}" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+  -DINSTAMAP_FUZZ=ON -DINSTAMAP_BUILD_TESTS=OFF >/dev/null
+cmake --build "$build" --parallel "$(nproc)" --target fuzz_make_seeds "${targets[@]/#/fuzz_}"
+"$build/tests/fuzz/fuzz_make_seeds" "$build/seeds"
+mkdir -p "$build/artifacts"
+export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:allocator_may_return_null=1"
+export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
+for t in "${targets[@]}"; do
+  corpus="$build/corpus/$t"
+  mkdir -p "$corpus"
+  cp -n "$root/tests/fuzz/corpus/$t/"* "$corpus/" 2>/dev/null || true
+  [ -d "$build/seeds/$t" ] && cp -n "$build/seeds/$t/"* "$corpus/" 2>/dev/null || true
+  echo "== fuzz_$t for ${seconds} s"
+  log="$build/fuzz_$t.log"
+  if ! "$build/tests/fuzz/fuzz_$t" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -max_len=65536 \
+       -print_final_stats=1 -artifact_prefix="$build/artifacts/${t}-" "$corpus" >"$log" 2>&1; then
+    tail -n 60 "$log"
+    echo "fuzz_$t: FAILED (input in $build/artifacts/)" >&2
+    exit 1
+  fi
+  grep -E "stat::number_of_executed_units|stat::peak_rss_mb" "$log" | tr '\n' ' '
+  echo
+done
+echo "fuzz: ${#targets[@]} targets, ${seconds} s each, no finding"
