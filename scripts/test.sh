@@ -2,7 +2,8 @@
 # The whole test suite: installs missing packages, then builds and runs
 # ctest in two configurations: Release with warnings as errors (all tests,
 # including the installed-package consumer and the `realdata` tests on
-# ../shared/data), and ASan+UBSan (all but the package tests).
+# ../shared/data), and ASan+UBSan (all but the package tests); then every
+# libFuzzer target for a bounded time (clang, ASan+UBSan; FUZZ_SECONDS, 25 s each).
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 jobs="$(nproc)"
@@ -17,3 +18,6 @@ echo "== ASan + UBSan"
 export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:strict_string_checks=1"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
 (cd "$root/build/asan" && ctest --output-on-failure -j "$jobs" -LE package)
+
+echo "== Fuzzing (${FUZZ_SECONDS:-25} s per target)"
+"$root/scripts/fuzz.sh" "${FUZZ_SECONDS:-25}"

@@ -2,8 +2,10 @@
 
 #include <random>
 
+#include "instamap/core/error.hpp"
 #include "instamap/eval/reconstruction_error.hpp"
 #include "instamap/synth/scene.hpp"
+#include "support/test_support.hpp"
 
 using namespace instamap;
 using namespace instamap::eval;
@@ -53,4 +55,16 @@ TEST(SurfaceDistance, SamplesLieOnTheSurfaceAndPointModelsArePointToPoint) {
   cloud.vertices = {{0, 0, 0}, {1, 0, 0}};
   const SurfaceDistance dc(cloud);
   EXPECT_NEAR(dc({0.2f, 0.1f, 0}), std::sqrt(0.05f), 1e-6f);
+}
+
+TEST(ReadModels, AnEmptyModelIsNamed) {
+  instamap::test::TempDir tmp;
+  instamap::test::writeText(tmp / "7.ply", "ply\nformat ascii 1.0\nelement vertex 0\nproperty float x\nproperty float y\n"
+                                           "property float z\nend_header\n");
+  try {
+    instamap::eval::readModels(tmp.path());
+    ADD_FAILURE() << "empty model accepted";
+  } catch (const instamap::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("7.ply: model has no vertices"), std::string::npos) << e.what();
+  }
 }

@@ -1,3 +1,7 @@
+#include <cstdint>
+#include <fstream>
+#include <string>
+
 #include <gtest/gtest.h>
 
 #include "instamap/core/error.hpp"
@@ -52,4 +56,71 @@ TEST(Ply, PointsFromSurfelMapsAndAsciiClouds) {
   EXPECT_THROW(instamap::io::readPlyPoints(tmp / "b.ply"), InputError);  // no y z
   instamap::test::writeText(tmp / "c.ply", "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\n");
   EXPECT_THROW(instamap::io::readPlyPoints(tmp / "c.ply"), InputError);  // no end_header
+}
+
+namespace {
+
+std::string plyError(const std::filesystem::path& f, bool points) {
+  try {
+    if (points) {
+      instamap::io::readPlyPoints(f);
+    } else {
+      instamap::io::readMeshPly(f);
+    }
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+}  // namespace
+
+TEST(Ply, ForgedCountsAreRejectedBeforeAnyAllocation) {
+  TempDir tmp;
+  const auto f = tmp / "forged.ply";
+  // Regression (issue 9): 4e9 vertices in a 100-byte file threw std::bad_alloc.
+  instamap::test::writeText(f, "ply\nformat binary_little_endian 1.0\nelement vertex 4000000000\nproperty float x\n"
+                               "property float y\nproperty float z\nend_header\n0123456789");
+  for (bool points : {false, true}) {
+    const std::string msg = plyError(f, points);
+    EXPECT_NE(msg.find("forged.ply: header declares 4000000000 vertices"), std::string::npos) << msg;
+  }
+  instamap::test::writeText(f, "ply\nformat ascii 1.0\nelement vertex -5\nproperty float x\nend_header\n");
+  EXPECT_NE(plyError(f, true).find("element 'vertex' has no valid count"), std::string::npos);
+  instamap::test::writeText(f, "ply\nformat ascii 1.0\nelement edge 2\nend_header\n0 1\n1 2\n");
+  EXPECT_NE(plyError(f, true).find("unsupported PLY element 'edge'"), std::string::npos);
+}
+
+TEST(Ply, NonFiniteVerticesAreNamedNotCalledTruncated) {
+  TempDir tmp;
+  const auto f = tmp / "nan.ply";
+  instamap::test::writeText(f, "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\n"
+                               "property float z\nend_header\n0 0 0\n1 nan 1\n");
+  for (bool points : {false, true}) EXPECT_NE(plyError(f, points).find("nan.ply: vertex 1 has a non-finite coordinate"), std::string::npos);
+  instamap::test::writeText(f, "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\n"
+                               "property float z\nend_header\n0 0 0\n1 x 1\n");
+  EXPECT_NE(plyError(f, true).find("vertex 1 has a value that is not a number"), std::string::npos);
+  instamap::test::writeText(f, "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\n"
+                               "property float z\nend_header\n0 0 0\n1 1\n        \n");
+  EXPECT_NE(plyError(f, true).find("truncated vertex data (vertex 1 of 2)"), std::string::npos) << plyError(f, true);
+}
+
+TEST(Ply, BinaryMeshesWithOtherIndexTypes) {
+  TempDir tmp;
+  const auto f = tmp / "b.ply";
+  {
+    std::ofstream out(f, std::ios::binary);
+    out << "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty double x\nproperty double y\n"
+           "property double z\nelement face 1\nproperty list uint8 uint32 vertex_indices\nend_header\n";
+    const double v[9] = {0, 0, 0, 1, 0, 0, 0, 1, 2};
+    out.write(reinterpret_cast<const char*>(v), sizeof v);
+    const unsigned char n = 3;
+    const std::uint32_t idx[3] = {2, 1, 0};
+    out.write(reinterpret_cast<const char*>(&n), 1);
+    out.write(reinterpret_cast<const char*>(idx), sizeof idx);
+  }
+  const auto m = instamap::io::readMeshPly(f);
+  ASSERT_EQ(m.faces.size(), 1u);
+  EXPECT_EQ(m.faces[0], Eigen::Vector3i(2, 1, 0));
+  EXPECT_FLOAT_EQ(m.vertices[2].z(), 2.0f);
 }

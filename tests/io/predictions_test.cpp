@@ -72,4 +72,15 @@ TEST(Predictions, BadFilesAreReportedWithTheFileName) {
                  "mask is 9x9 but the frame is 5x4");
   expectRejected(tmp, R"({"classes": ["background","cup","book"], "instances": [{"class_probs": [0.2, 0.4, 0.4]}]})",
                  "missing key 'mask'");
+  // Type errors and duplicate keys name the key (issue 9).
+  expectRejected(tmp, R"({"classes": ["background","cup","book"], "instances": [{"mask": "f_0.png", "class_probs": [0.2, 0.4, 0.4], "score": "high"}]})",
+                 "instances[0]: 'score' must be a number");
+  expectRejected(tmp, R"({"classes": ["background","cup","book"], "instances": [{"mask": "f_0.png", "class_probs": [0.2, "x", 0.4]}]})",
+                 "instances[0]: 'class_probs' must hold only numbers");
+  expectRejected(tmp, R"({"classes": ["background", 3], "instances": []})", "'classes' must hold only strings");
+  expectRejected(tmp, R"({"classes": ["background","cup"], "instances": [], "classes": ["x"]})", "duplicate key 'classes'");
+  expectRejected(tmp, R"({"classes": ["background","cup"], "instances": [], "weight": -1})",
+                 "'weight' must be a non-negative number");
+  expectRejected(tmp, R"({"classes": ["background","cup"], "instances": [{"mask": "../f_0.png", "class_probs": [0.5, 0.5]}]})",
+                 "'mask' must name a file inside the predictions folder");
 }

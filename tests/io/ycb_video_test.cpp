@@ -1,3 +1,6 @@
+#include <cstdint>
+#include <string>
+
 #include <gtest/gtest.h>
 
 #include <opencv2/imgcodecs.hpp>
@@ -33,4 +36,30 @@ TEST(YcbVideo, BadInputNamesTheFile) {
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("000001-depth.png"), std::string::npos) << e.what();
   }
+}
+
+// Regression from fuzz_ycb_meta: a 591-byte meta.mat whose variable declares
+// huge dimensions made matio allocate 3.8 GB. The sizes are now checked first.
+TEST(YcbVideo, ForgedVariableSizesAreRejectedBeforeMatioAllocates) {
+  test::TempDir tmp;
+  std::string mat(116, ' ');
+  mat.replace(0, 10, "MATLAB 5.0");
+  mat += std::string(8, '\0');                    // subsystem data offset
+  mat += std::string("\x00\x01IM", 4);            // version, endian indicator
+  auto u32 = [&](std::uint32_t v) { mat.append(reinterpret_cast<const char*>(&v), 4); };
+  u32(14);  // miMATRIX
+  u32(48);  // bytes that follow
+  u32(6), u32(8), u32(6), u32(0);                  // array flags: double
+  u32(5), u32(8), u32(100000), u32(100000);        // dimensions 100000 x 100000
+  u32(1), u32(1), u32('K'), u32(0);                // name "K", padded
+  mat += std::string(8, '\0');
+  test::writeText(tmp / "meta.mat", mat);
+  try {
+    io::readYcbMeta(tmp / "meta.mat");
+    ADD_FAILURE() << "forged dimensions accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("meta.mat: MATLAB variable is too large"), std::string::npos) << e.what();
+  }
+  test::writeText(tmp / "meta.mat", "0000: 4d41 5444 hex dump, not a MAT file");
+  EXPECT_THROW(io::readYcbMeta(tmp / "meta.mat"), InputError);
 }

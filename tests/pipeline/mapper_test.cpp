@@ -122,3 +122,50 @@ TEST(Mapper, SemanticFramesWithoutDetectionsCountAsBackground) {
   EXPECT_EQ(labelled, 0u);
   EXPECT_EQ(mapper.instances().size(), 0u);
 }
+
+TEST(Config, EveryParameterIsCheckedAgainstItsRange) {
+  auto message = [](const std::string& doc) {
+    pipeline::MapperConfig d;
+    try {
+      pipeline::applyConfigJson(d, json::parse(doc), "bad.json");
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_EQ(message(R"({"map": {"cell_size": 0}})"), "bad.json: map.cell_size is 0; it must be in [0.01, 10]");
+  EXPECT_EQ(message(R"({"map": {"cell_size": -1}})"), "bad.json: map.cell_size is -1; it must be in [0.01, 10]");
+  EXPECT_EQ(message(R"({"map": {"cell_size": 1e-9}})"), "bad.json: map.cell_size is 1e-09; it must be in [0.01, 10]");
+  EXPECT_EQ(message(R"({"tracker": {"iterations_level1": -1}})"),
+            "bad.json: tracker.iterations_level1 is -1; it must be in [0, 100]");
+  EXPECT_EQ(message(R"({"map": {"capacity": 0}})"), "bad.json: map.capacity is 0; it must be in [1, 1e+09]");
+  EXPECT_EQ(message(R"({"preprocess": {"min_depth": 3, "max_depth": 3}})"),
+            "bad.json: preprocess.min_depth must be less than preprocess.max_depth");
+  EXPECT_EQ(message(R"({"render": {"near": 5}})"), "bad.json: render.near must be less than render.far");
+  EXPECT_EQ(message(R"({"tracker": {"iterations_level0": 0, "iterations_level1": 0, "iterations_level2": 0}})"),
+            "bad.json: tracker.iterations_level0..2 are all 0: no level would be tracked");
+  EXPECT_EQ(message(R"({"tracker": {"max_rotation_deg": 0}})"),
+            "bad.json: tracker.max_rotation_deg is 0; it must be in (0, 180]");
+  EXPECT_EQ(message(R"({"semantics": {"mask_threshold": 1}})"),
+            "bad.json: semantics.mask_threshold is 1; it must be in [0, 1)");
+  EXPECT_EQ(message(R"({"semantics": {"refine_window": 255}})"),
+            "bad.json: semantics.refine_window is 255; it must be in [1, 254]");
+  EXPECT_EQ(message(R"({"map": {"active_window": 1e12}})"), "bad.json: map.active_window must be an integer");
+  EXPECT_EQ(message(R"({"map": {"cell_size": 0.5}})"), "") << "valid values pass";
+  // The defaults are valid, and the table shows every range.
+  EXPECT_NO_THROW(pipeline::validateConfig(pipeline::MapperConfig{}));
+  const std::string table = pipeline::describeConfig(pipeline::MapperConfig{});
+  EXPECT_NE(table.find("[0.01, 10]"), std::string::npos);
+  EXPECT_NE(table.find("true|false"), std::string::npos);
+}
+
+TEST(Config, TheMapperRefusesAnInvalidConfigAndTinyImages) {
+  pipeline::MapperConfig c;
+  c.map.cell_size = 0.0;
+  auto make = [](const pipeline::MapperConfig& cfg, int w, int h) {
+    pipeline::Mapper m(cfg, CameraModel{}, w, h, std::make_unique<tracking::ConstantRgbWeight>(0.01));
+  };
+  EXPECT_THROW(make(c, 64, 48), InputError);
+  EXPECT_THROW(make(pipeline::MapperConfig{}, 3, 3), InputError);
+  EXPECT_NO_THROW(make(pipeline::MapperConfig{}, 16, 16));
+}

@@ -1,3 +1,5 @@
+#include <functional>
+
 #include <gtest/gtest.h>
 
 #include "instamap/core/error.hpp"
@@ -75,4 +77,33 @@ TEST(Json, ParseFileNamesTheFile) {
     EXPECT_NE(std::string(e.what()).find("invalid JSON"), std::string::npos);
   }
   EXPECT_THROW(json::parseFile(tmp / "absent.json"), instamap::InputError);
+}
+
+TEST(Json, DuplicateKeysAreErrorsNamingTheKey) {
+  try {
+    json::parse(R"({"score": 1, "mask": "a.png", "score": 2})");
+    FAIL() << "duplicate key accepted";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("duplicate key 'score'"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("column 31"), std::string::npos) << e.what();
+  }
+  EXPECT_NO_THROW(json::parse(R"({"a": {"x": 1}, "b": {"x": 2}})"));  // same key in different objects
+}
+
+TEST(Json, TypedGettersNameTheKey) {
+  const auto v = json::parse(R"({"score": "high", "probs": [0.5, "x"], "names": ["a", 1], "n": 2})");
+  auto msg = [&](const std::function<void()>& f) {
+    try {
+      f();
+    } catch (const std::runtime_error& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_EQ(msg([&] { v.numberAt("score"); }), "'score' must be a number");
+  EXPECT_EQ(msg([&] { v.numbersAt("probs"); }), "'probs' must hold only numbers");
+  EXPECT_EQ(msg([&] { v.stringsAt("names"); }), "'names' must hold only strings");
+  EXPECT_EQ(msg([&] { v.arrayAt("n"); }), "'n' must be an array");
+  EXPECT_EQ(msg([&] { v.stringAt("missing"); }), "missing key 'missing'");
+  EXPECT_DOUBLE_EQ(v.numberAt("n"), 2.0);
 }
