@@ -40,6 +40,7 @@ add_library(instamap
   semantics/instance_association.cpp
   semantics/instance_table.cpp
   semantics/instance_fusion.cpp
+  semantics/instance_extent.cpp
   semantics/boundary_refinement.cpp
   semantics/instance_export.cpp
 )

@@ -25,7 +25,7 @@ mkdir -p "$out"
 [ -f "$out/synthetic/groundtruth.txt" ] || "$bin" synth "$out/synthetic" --frames 300 --seed 1 > /dev/null
 run() {  # name sequence [extra args]
   local name=$1 seq=$2; shift 2
-  "$bin" run "$seq" --out "$out/$name" --threads 2 --quiet "$@"
+  "$bin" run "$seq" --out "$out/$name" --overwrite --threads 2 --quiet "$@"
   "$bin" eval ate "$seq/groundtruth.txt" "$out/$name/trajectory.txt" --json "$out/$name/ate.json" > /dev/null
 }
 run synthetic_run "$out/synthetic"  # outputs beside, not inside, the sequence

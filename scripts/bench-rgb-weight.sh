@@ -27,7 +27,7 @@ declare -A seqs=([hard201]="$out/hard201" [hard202]="$out/hard202" [clean]="$out
 for name in hard201 hard202 clean 7scenes fr1_desk; do
   for mode in icp const learned; do
     case $mode in icp) w=const:0 ;; const) w="" ;; learned) w=learned ;; esac
-    "$bin" run "${seqs[$name]}" --out "$out/runs/$name-$mode" --threads 2 --quiet --detections none \
+    "$bin" run "${seqs[$name]}" --out "$out/runs/$name-$mode" --overwrite --threads 2 --quiet --detections none \
       ${w:+--rgb-weight $w}
     "$bin" eval ate "${seqs[$name]}/groundtruth.txt" "$out/runs/$name-$mode/trajectory.txt" \
       --json "$out/runs/$name-$mode/ate.json" > /dev/null

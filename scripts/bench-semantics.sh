@@ -17,7 +17,7 @@ seq="$out/synthetic"
 echo '{"fusion": {"label_vote": false}}' > "$out/no_vote.json"
 run() {  # name [extra args]
   local name=$1; shift
-  "$bin" run "$seq" --out "$out/$name" --threads 2 --quiet "$@"
+  "$bin" run "$seq" --out "$out/$name" --overwrite --threads 2 --quiet "$@"
   "$bin" eval iou "$seq" "$out/$name" --json "$out/$name/iou.json" > "$out/$name/iou.txt"
   "$bin" eval recon "$out/$name" "$seq/models" --gt-trajectory "$seq/groundtruth.txt" --json "$out/$name/recon.json" \
     > "$out/$name/recon.txt"
@@ -26,7 +26,7 @@ run() {  # name [extra args]
 run refine
 run no_refine --no-refine
 run no_vote --config "$out/no_vote.json"
-"$bin" run "$seq" --out "$out/geometry" --threads 2 --quiet --detections none
+"$bin" run "$seq" --out "$out/geometry" --overwrite --threads 2 --quiet --detections none
 
 /usr/bin/python3 - "$out" <<'PY' | tee "$out/table.md"
 import json, sys

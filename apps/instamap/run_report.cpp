@@ -25,6 +25,7 @@ void RunReport::add(const pipeline::FrameResult& r) {
   detections_ += static_cast<std::size_t>(r.semantics.detections);
   matched_ += static_cast<std::size_t>(r.semantics.matched);
   created_ += static_cast<std::size_t>(r.semantics.created);
+  merged_ += static_cast<std::size_t>(r.semantics.merged);
   refined_ += r.semantics.refinement.assigned;
   refine_resets_ += r.semantics.refinement.reset;
 }
@@ -41,6 +42,7 @@ json::Value RunReport::semanticsJson(const pipeline::Mapper& mapper, std::size_t
   j.set("detections", detections_);
   j.set("detections_matched", matched_);
   j.set("detections_new_instance", created_);
+  j.set("instances_merged", merged_);
   j.set("frames_with_skipped_detections", skipped_frames);
   j.set("refinement_assigned", refined_);
   j.set("refinement_resets", refine_resets_);

@@ -33,7 +33,7 @@ private:
   std::vector<std::pair<int, std::string>> lost_;
   std::size_t fallback_predictions_ = 0;
   std::vector<double> detection_input_ms_;
-  std::size_t detections_ = 0, matched_ = 0, created_ = 0, refined_ = 0, refine_resets_ = 0;
+  std::size_t detections_ = 0, matched_ = 0, created_ = 0, refined_ = 0, refine_resets_ = 0, merged_ = 0;
 };
 
 /// Peak resident set size of this process in bytes.

@@ -189,4 +189,15 @@ std::size_t SurfelMap::removeStaleUnstable(int now) {
   return removed;
 }
 
+std::size_t SurfelMap::relabelInstance(std::int32_t from, std::int32_t into) {
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < slots(); ++i) {
+    if (alive[i] && instance[i] == from) {
+      instance[i] = into;
+      ++n;
+    }
+  }
+  return n;
+}
+
 }  // namespace instamap::map

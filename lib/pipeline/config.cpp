@@ -108,6 +108,15 @@ void visitAll(Visitor& v, MapperConfig& c) {
   v.field("mask_threshold", a.mask_threshold, "soft-mask probability above which a pixel is in the mask", {0, 1, false, true});
   v.field("min_score", a.min_score, "detections scoring less are ignored", {0, 1});
   v.field("min_mask_pixels", a.min_mask_pixels, "masks with fewer pixels join no instance", {1, 1e9});
+  v.field("extent_association", a.extent_association,
+          "also associate masks with each instance's 3D footprint (far sides, fragments; false = the paper's rule only)");
+  v.field("extent_threshold", a.extent_threshold,
+          "E: share of a mask explained by an instance's footprint at a consistent depth to join it without U", {0, 1, true});
+  v.field("merge_inside", a.merge_inside,
+          "an instance of the mask's class lying this much inside a mask joined by another merges into it", {0, 1, true});
+  v.field("extent_cell_px", a.extent.cell_px, "footprint grid cell (pixels)", {1, 64});
+  v.field("extent_depth_margin", a.extent.depth_margin, "metres beyond an instance's depth range that still count",
+          {0, 1});
   v.field("min_observations", c.semantics.min_observations, "instances detected in fewer frames are left out of the outputs (false positives)", {1, 1e6});
   auto& b = c.semantics.refinement;
   v.field("refine", b.enabled, "boundary refinement on (--no-refine turns it off)");

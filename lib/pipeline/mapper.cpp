@@ -95,7 +95,16 @@ FrameResult Mapper::process(const cv::Mat& rgb, const cv::Mat& depth, std::optio
         sem.pixels.p_object = cv::Mat::zeros(index.index.size(), CV_32F);
         sem.pixels.instance = cv::Mat::zeros(index.index.size(), CV_32S);
       } else {
-        sem = instance_fusion_.apply(d, semantics::labelIndexMap(map_, index), frame_, instances_);
+        const auto& ac = config_.semantics.association;
+        std::optional<semantics::InstanceFootprints> footprints;
+        if (ac.extent_association) {
+          footprints = semantics::InstanceFootprints::project(map_, pose_, renderer_.intrinsics(),
+                                                              index.index.size(), ac.extent);
+        }
+        sem = instance_fusion_.apply(d, semantics::labelIndexMap(map_, index), frame_, instances_,
+                                     footprints ? &*footprints : nullptr, &frame.levels[0].depth);
+        for (const auto& [from, into] : sem.merges) map_.relabelInstance(from, into);
+        r.semantics.merged = static_cast<int>(sem.merges.size());
       }
       r.semantics.detections = static_cast<int>(d.instances.size());
       r.semantics.matched = sem.matched;

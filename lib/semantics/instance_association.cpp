@@ -58,4 +58,49 @@ std::vector<int> associateMasks(const OverlapCounts& counts, double threshold) {
   return out;
 }
 
+std::vector<int> associateMasksWithExtent(const OverlapCounts& counts, const ExtentEvidence& extent, double u_threshold,
+                                          double e_threshold) {
+  struct Pair {
+    double e, u;
+    int id;
+    std::size_t k;
+  };
+  std::vector<Pair> pairs;
+  for (std::size_t k = 0; k < counts.intersection.size(); ++k) {
+    std::map<int, Pair> cand;
+    for (const auto& [id, inter] : counts.intersection[k]) {
+      const auto it = counts.rendered.find(id);
+      const double U = overlapRatio(inter, it == counts.rendered.end() ? 0 : it->second);
+      if (U > u_threshold) cand[id] = {0.0, U, id, k};
+    }
+    if (k < extent.explained.size()) {
+      for (const auto& [id, E] : extent.explained[k]) {
+        auto c = cand.find(id);
+        if (c != cand.end()) {
+          c->second.e = E;
+          continue;
+        }
+        const auto& same = extent.same_class[k];
+        const auto s = same.find(id);
+        if (E > e_threshold && s != same.end() && s->second) cand[id] = {E, 0.0, id, k};
+      }
+    }
+    for (const auto& [id, p] : cand) pairs.push_back(p);
+  }
+  std::sort(pairs.begin(), pairs.end(), [](const Pair& a, const Pair& b) {
+    if (a.e != b.e) return a.e > b.e;
+    if (a.u != b.u) return a.u > b.u;
+    if (a.id != b.id) return a.id < b.id;
+    return a.k < b.k;
+  });
+  std::vector<int> out(counts.intersection.size(), 0);
+  std::map<int, bool> taken;
+  for (const auto& p : pairs) {
+    if (out[p.k] != 0 || taken[p.id]) continue;
+    out[p.k] = p.id;
+    taken[p.id] = true;
+  }
+  return out;
+}
+
 }  // namespace instamap::semantics

@@ -1,6 +1,8 @@
 #include "instamap/semantics/instance_fusion.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <map>
 #include <stdexcept>
 
 #include <opencv2/imgproc.hpp>
@@ -43,6 +45,12 @@ map::PixelSemantics pixelSemantics(const std::vector<cv::Mat>& soft_masks, const
 
 InstanceFusionResult InstanceFusion::apply(const FrameSegmentation& seg, const cv::Mat& rendered, int frame,
                                            InstanceTable& table) const {
+  return apply(seg, rendered, frame, table, nullptr, nullptr);
+}
+
+InstanceFusionResult InstanceFusion::apply(const FrameSegmentation& seg, const cv::Mat& rendered, int frame,
+                                           InstanceTable& table, const InstanceFootprints* footprints,
+                                           const cv::Mat* depth) const {
   if (!table.setClasses(seg.classes)) throw std::invalid_argument("InstanceFusion: the class list differs from earlier frames'");
   InstanceFusionResult r;
   r.instance_of.assign(seg.instances.size(), 0);
@@ -62,7 +70,33 @@ InstanceFusionResult InstanceFusion::apply(const FrameSegmentation& seg, const c
     binary.push_back(std::move(b));
     used.push_back(k);
   }
-  const std::vector<int> joined = associateMasks(countOverlaps(binary, rendered), config_.overlap_threshold);
+  const OverlapCounts counts = countOverlaps(binary, rendered);
+  const bool extent = config_.extent_association && footprints && depth;
+  std::vector<int> joined;
+  std::vector<std::map<int, double>> inside(binary.size());
+  ExtentEvidence ev;
+  std::vector<int> mask_class(binary.size(), 0);
+  if (extent) {
+    ev.explained.resize(binary.size());
+    ev.same_class.resize(binary.size());
+    for (std::size_t b = 0; b < binary.size(); ++b) {
+      const auto& p = seg.instances[used[b]].class_probs;
+      mask_class[b] = static_cast<int>(std::max_element(p.begin(), p.end()) - p.begin());
+      ev.explained[b] = footprints->explained(binary[b], *depth);
+      inside[b] = footprints->inside(binary[b]);
+      for (const auto& [id, E] : ev.explained[b]) {
+        ev.same_class[b][id] = table.argmaxClass(id) == mask_class[b];
+        // An instance lying mostly inside the mask is the same object seen more fully.
+        const auto in = inside[b].find(id);
+        if (ev.same_class[b][id] && in != inside[b].end() && in->second >= config_.merge_inside && E > 0.1) {
+          ev.explained[b][id] = std::max(E, config_.extent_threshold + 1e-9);
+        }
+      }
+    }
+    joined = associateMasksWithExtent(counts, ev, config_.overlap_threshold, config_.extent_threshold);
+  } else {
+    joined = associateMasks(counts, config_.overlap_threshold);
+  }
   for (std::size_t b = 0; b < used.size(); ++b) {
     const io::PredictedInstance& d = seg.instances[used[b]];
     if (joined[b] != 0) {
@@ -72,6 +106,25 @@ InstanceFusionResult InstanceFusion::apply(const FrameSegmentation& seg, const c
     } else {
       r.instance_of[used[b]] = table.create(d.class_probs, frame);
       ++r.created;
+    }
+  }
+  if (extent) {
+    // Instances that one detection spans, of its class and not detected apart
+    // in this frame, are one object: merged into the instance the mask joined.
+    std::map<int, bool> detected;
+    for (int id : joined) detected[id] = id != 0;
+    std::map<int, int> merged;  // from -> into, within this frame
+    for (std::size_t b = 0; b < used.size(); ++b) {
+      const int a = joined[b];
+      if (a == 0 || merged.count(a)) continue;
+      for (const auto& [id, in] : inside[b]) {
+        if (id == a || detected[id] || merged.count(id) || in < config_.merge_inside) continue;
+        const auto e = ev.explained[b].find(id);
+        if (e == ev.explained[b].end() || e->second < 0.05 || table.argmaxClass(id) != table.argmaxClass(a)) continue;
+        table.merge(a, id);
+        merged[id] = a;
+        r.merges.emplace_back(id, a);
+      }
     }
   }
   std::vector<int> ids;

@@ -33,6 +33,22 @@ void InstanceTable::observe(int id, const std::vector<double>& class_probs, int 
   r.last_frame = frame;
 }
 
+void InstanceTable::merge(int into, int from) {
+  if (into == from || !find(into) || !find(from)) throw std::invalid_argument("InstanceTable: bad merge");
+  InstanceRecord& a = records_[static_cast<std::size_t>(into - 1)];
+  InstanceRecord& b = records_[static_cast<std::size_t>(from - 1)];
+  const double na = a.observations, nb = b.observations;
+  if (na + nb > 0) {
+    for (std::size_t c = 0; c < a.class_probs.size(); ++c)
+      a.class_probs[c] = static_cast<float>((na * static_cast<double>(a.class_probs[c]) + nb * static_cast<double>(b.class_probs[c])) / (na + nb));
+  }
+  a.observations += b.observations;
+  a.first_frame = std::min(a.first_frame, b.first_frame);
+  a.last_frame = std::max(a.last_frame, b.last_frame);
+  b.observations = 0;
+  b.merged_into = into;
+}
+
 const InstanceRecord* InstanceTable::find(int id) const {
   if (id < 1 || static_cast<std::size_t>(id) > records_.size()) return nullptr;
   return &records_[static_cast<std::size_t>(id - 1)];

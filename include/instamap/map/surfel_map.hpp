@@ -85,6 +85,10 @@ public:
     return instance[i] != 0 && (p_object[i] >= object_p_ || refine_frames[i] == kRefinedSurfel) ? instance[i] : 0;
   }
 
+  /// Every surfel labelled `from` is labelled `into` (two instances found to
+  /// be one object); returns how many.
+  std::size_t relabelInstance(std::int32_t from, std::int32_t into);
+
   /// Surfel indices whose cells overlap the axis-aligned box [lo, hi].
   void collectInBox(const Eigen::Vector3f& lo, const Eigen::Vector3f& hi, std::vector<std::uint32_t>& out) const;
   /// Surfel indices whose cells may intersect the convex region where every

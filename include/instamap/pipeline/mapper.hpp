@@ -24,7 +24,7 @@ struct StageTimes {  ///< milliseconds
 };
 
 struct SemanticsResult {
-  int detections = 0, matched = 0, created = 0;
+  int detections = 0, matched = 0, created = 0, merged = 0;  ///< merged: instances found to be one object
   semantics::RefinementStats refinement;
 };
 

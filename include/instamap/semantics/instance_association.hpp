@@ -32,4 +32,22 @@ OverlapCounts countOverlaps(const std::vector<cv::Mat>& masks, const cv::Mat& re
 /// with U > threshold are taken in decreasing U, one-to-one (ties: lower id).
 std::vector<int> associateMasks(const OverlapCounts& counts, double threshold);
 
+/// What association knows of one (mask, instance) pair beyond the rendered
+/// overlap: E, the share of the mask explained by the instance's 3D
+/// footprint at a consistent depth (instance_extent.hpp), and whether the
+/// mask's and the instance's arg-max classes agree.
+struct ExtentEvidence {
+  std::vector<std::map<int, double>> explained;  ///< per mask: id -> E
+  std::vector<std::map<int, bool>> same_class;   ///< per mask: id -> classes agree
+};
+
+/// Association that holds over a whole sequence (issue 10). A pair is a
+/// candidate when the paper's U > u_threshold, or when E > e_threshold and the
+/// classes agree (the far side of a known object, first seen). Candidates are
+/// taken one-to-one in decreasing E (then U): the instance that explains most
+/// of the detection wins, so a small fragment whose few rendered pixels lie
+/// inside a large detection (U = 1) does not capture it.
+std::vector<int> associateMasksWithExtent(const OverlapCounts& counts, const ExtentEvidence& extent, double u_threshold,
+                                          double e_threshold);
+
 }  // namespace instamap::semantics

@@ -11,6 +11,7 @@
 #include "instamap/map/splat_renderer.hpp"
 #include "instamap/map/surfel_fusion.hpp"
 #include "instamap/map/surfel_map.hpp"
+#include "instamap/semantics/instance_extent.hpp"
 #include "instamap/semantics/instance_table.hpp"
 #include "instamap/semantics/segmenter.hpp"
 
@@ -21,12 +22,19 @@ struct InstanceFusionConfig {
   double mask_threshold = 0.5;     ///< soft mask > this is the binary mask M
   double min_score = 0.0;          ///< detections scoring less are ignored
   int min_mask_pixels = 1;         ///< binary masks smaller than this are ignored
+  /// Issue 10: association against each instance's 3D footprint
+  /// (instance_extent.hpp) besides the rendered mask; false = the paper's rule only.
+  bool extent_association = true;
+  double extent_threshold = 0.5;   ///< E (share of the mask explained by the footprint) to join without U
+  double merge_inside = 0.5;       ///< an instance lying this much inside a mask joined by another of its class merges into it
+  ExtentConfig extent;
 };
 
 struct InstanceFusionResult {
   map::PixelSemantics pixels;      ///< for SurfelFusion::fuse and BoundaryRefiner::apply
   std::vector<int> instance_of;    ///< per detection: its instance id, 0 when ignored
   int created = 0, matched = 0;
+  std::vector<std::pair<int, int>> merges;  ///< (from, into): instances found to be one object
 };
 
 /// The largest soft-mask byte (round(255 p)) that is not above the
@@ -58,6 +66,13 @@ public:
   /// list differs from the table's.
   InstanceFusionResult apply(const FrameSegmentation& segmentation, const cv::Mat& rendered_instances, int frame,
                              InstanceTable& table) const;
+  /// The same with each instance's 3D footprint and the frame's measured
+  /// depth (CV_32F metres), used when config().extent_association is set:
+  /// far sides join their object, and instances that one detection spans
+  /// and whose classes agree are reported in `merges` (the table is merged
+  /// here; the caller relabels the map's surfels).
+  InstanceFusionResult apply(const FrameSegmentation& segmentation, const cv::Mat& rendered_instances, int frame,
+                             InstanceTable& table, const InstanceFootprints* footprints, const cv::Mat* depth) const;
 
   const InstanceFusionConfig& config() const { return config_; }
 

@@ -12,6 +12,7 @@ struct InstanceRecord {
   std::vector<float> class_probs;  ///< average over observations
   int observations = 0;            ///< masks fused into it
   int first_frame = 0, last_frame = 0;
+  int merged_into = 0;             ///< non-zero: merged into that instance (no surfels left)
 };
 
 class InstanceTable {
@@ -25,6 +26,10 @@ public:
   int create(const std::vector<double>& class_probs, int frame);
   /// Averages one more observation into instance `id` (must exist).
   void observe(int id, const std::vector<double>& class_probs, int frame);
+
+  /// Instance `from` is part of `into`: the class vectors are averaged
+  /// weighted by observations, `from` keeps no observations.
+  void merge(int into, int from);
 
   const InstanceRecord* find(int id) const;
   const std::vector<InstanceRecord>& records() const { return records_; }
