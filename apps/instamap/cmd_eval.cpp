@@ -155,10 +155,11 @@ int evalIou(const ArgList& argv) {
   const eval::IouResult r = eval::evaluateIou(seq, run, o);
   std::printf("mean IoU single-frame: %.3f  map: %.3f  (%zu objects, %zu frames)\n", r.single_frame, r.map,
               r.objects.size(), r.frames);
-  std::printf("  %-6s %-12s %-8s %-7s %-13s %s\n", "gt id", "class", "map id", "frames", "single-frame", "map");
+  std::printf("  %-6s %-12s %-8s %-7s %-13s %-7s %-10s %-7s %s\n", "gt id", "class", "map id", "frames", "single-frame",
+              "map", "precision", "recall", "instances");
   for (const auto& ob : r.objects) {
-    std::printf("  %-6d %-12s %-8d %-7d %-13.3f %.3f\n", ob.gt_id, ob.gt_class.c_str(), ob.map_id, ob.frames,
-                ob.single_frame, ob.map);
+    std::printf("  %-6d %-12s %-8d %-7d %-13.3f %-7.3f %-10.3f %-7.3f %d\n", ob.gt_id, ob.gt_class.c_str(), ob.map_id,
+                ob.frames, ob.single_frame, ob.map, ob.map_precision, ob.map_recall, ob.map_instances);
   }
   if (!json_out.empty()) {
     json::Value j;
@@ -175,6 +176,9 @@ int evalIou(const ArgList& argv) {
       e.set("frames", ob.frames);
       e.set("single_frame_iou", ob.single_frame);
       e.set("map_iou", ob.map);
+      e.set("map_precision", ob.map_precision);
+      e.set("map_recall", ob.map_recall);
+      e.set("map_instances", ob.map_instances);
       objs.push_back(e);
     }
     j.set("objects", objs);

@@ -243,7 +243,37 @@ IouResult evaluateIou(const fs::path& sequence, const fs::path& run_dir, const I
       ++res.pairs;
     }
   }
+  // Precision and recall of the matched instance over all frames, and how
+  // many map instances have this object as their largest overlap.
+  std::map<int, double> inter_total, map_total, gt_total;
+  std::map<int, std::map<int, double>> by_map;  // map id -> gt id -> pixels
+  for (const auto& fc : frames) {
+    for (const auto& [ab, n] : fc.map_gt) by_map[ab.first][ab.second] += static_cast<double>(n);
+    for (const auto& [mid, n] : fc.map_area) map_total[mid] += static_cast<double>(n);
+    for (const auto& [gid, n] : fc.gt_area) gt_total[gid] += static_cast<double>(n);
+  }
+  for (const auto& [gid, mid] : map_of_gt) {
+    const auto it = by_map[mid].find(gid);
+    inter_total[gid] = it == by_map[mid].end() ? 0.0 : it->second;
+  }
+  std::map<int, int> fragments;
+  for (const auto& [mid, row] : by_map) {
+    int best = 0;
+    double most = 0.0;
+    for (const auto& [gid, n] : row)
+      if (gid != 0 && n > most) {
+        most = n;
+        best = gid;
+      }
+    if (best != 0) ++fragments[best];
+  }
   for (auto& [gid, o] : per) {
+    if (map_of_gt.count(gid)) {
+      const double mt = map_total[map_of_gt[gid]], gtt = gt_total[gid];
+      o.map_precision = mt > 0 ? inter_total[gid] / mt : 0.0;
+      o.map_recall = gtt > 0 ? inter_total[gid] / gtt : 0.0;
+    }
+    o.map_instances = fragments[gid];
     o.gt_class = gt.classes[static_cast<std::size_t>(gt.instance_class[static_cast<std::size_t>(gid)])];
     o.single_frame /= o.frames;
     o.map /= o.frames;

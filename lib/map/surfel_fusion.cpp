@@ -159,9 +159,11 @@ FusionStats SurfelFusion::fuse(SurfelMap& map, const preprocess::FramePyramid& f
       fuseMeasurement(map, i, m.position, m.normal, m.colour, m.radius, m.confidence, now, growth);
       if (semantics) {
         // p_o: running average over the frames that observed the surfel.
-        const float po = semantics->p_object.at<float>(v, u);
-        const auto obs = static_cast<float>(map.observations[i]);
-        map.p_object[i] = (map.p_object[i] * obs + po) / (obs + 1.0f);
+        if (updatesObjectProbability(*semantics, map.instance[i])) {
+          const float po = semantics->p_object.at<float>(v, u);
+          const auto obs = static_cast<float>(map.observations[i]);
+          map.p_object[i] = (map.p_object[i] * obs + po) / (obs + 1.0f);
+        }
         const int inst = semantics->instance.at<int>(v, u);
         if (inst != 0) {
           if (config_.label_vote) {

@@ -114,6 +114,10 @@ void visitAll(Visitor& v, MapperConfig& c) {
           "E: share of a mask explained by an instance's footprint at a consistent depth to join it without U", {0, 1, true});
   v.field("merge_inside", a.merge_inside,
           "an instance of the mask's class lying this much inside a mask joined by another merges into it", {0, 1, true});
+  v.field("skip_missed_frames", a.skip_missed_frames,
+          "p_o ignores frames that did not detect the surfel's instance at all (false = the paper's average)");
+  v.field("skip_missed_after", a.skip_missed_after,
+          "... once the instance has this many observations (before: misses count, so false positives fade)", {1, 1e6});
   v.field("extent_cell_px", a.extent.cell_px, "footprint grid cell (pixels)", {1, 64});
   v.field("extent_depth_margin", a.extent.depth_margin, "metres beyond an instance's depth range that still count",
           {0, 1});

@@ -91,11 +91,12 @@ FrameResult Mapper::process(const cv::Mat& rgb, const cv::Mat& depth, std::optio
       const semantics::FrameSegmentation none;
       const semantics::FrameSegmentation& d = detections ? *detections : none;
       semantics::InstanceFusionResult sem;
+      const auto& ac = config_.semantics.association;
       if (d.instances.empty()) {
         sem.pixels.p_object = cv::Mat::zeros(index.index.size(), CV_32F);
         sem.pixels.instance = cv::Mat::zeros(index.index.size(), CV_32S);
+        if (ac.skip_missed_frames) sem.pixels.detected = semantics::detectedInstances({}, instances_, ac.skip_missed_after);
       } else {
-        const auto& ac = config_.semantics.association;
         std::optional<semantics::InstanceFootprints> footprints;
         if (ac.extent_association) {
           footprints = semantics::InstanceFootprints::project(map_, pose_, renderer_.intrinsics(),

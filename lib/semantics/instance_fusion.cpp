@@ -43,6 +43,16 @@ map::PixelSemantics pixelSemantics(const std::vector<cv::Mat>& soft_masks, const
   return s;
 }
 
+std::vector<std::uint8_t> detectedInstances(const std::vector<int>& instance_of, const InstanceTable& table,
+                                            int established) {
+  std::vector<std::uint8_t> d(table.size() + 1, 0);
+  for (const auto& r : table.records())
+    if (r.observations < established) d[static_cast<std::size_t>(r.id)] = 1;
+  for (int id : instance_of)
+    if (id > 0 && static_cast<std::size_t>(id) <= table.size()) d[static_cast<std::size_t>(id)] = 1;
+  return d;
+}
+
 InstanceFusionResult InstanceFusion::apply(const FrameSegmentation& seg, const cv::Mat& rendered, int frame,
                                            InstanceTable& table) const {
   return apply(seg, rendered, frame, table, nullptr, nullptr);
@@ -130,6 +140,9 @@ InstanceFusionResult InstanceFusion::apply(const FrameSegmentation& seg, const c
   std::vector<int> ids;
   for (std::size_t k : soft_of) ids.push_back(r.instance_of[k]);
   r.pixels = pixelSemantics(soft, ids, config_.mask_threshold, rendered.size());
+  if (config_.skip_missed_frames) {
+    r.pixels.detected = detectedInstances(r.instance_of, table, config_.skip_missed_after);
+  }
   return r;
 }
 

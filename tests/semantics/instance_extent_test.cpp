@@ -158,3 +158,21 @@ TEST(InstanceFusion, OneDetectionSpanningTwoInstancesOfItsClassMergesThem) {
   t2.create({0.1, 0.1, 0.8}, 0);  // a book
   EXPECT_TRUE(fusion.apply(seg, rendered, 3, t2, &f, &depth).merges.empty());
 }
+
+TEST(ObjectProbability, AMissIsNoEvidenceButOutsideTheMaskIs) {
+  map::PixelSemantics s;
+  EXPECT_TRUE(map::updatesObjectProbability(s, 3)) << "no detection list: the paper's average";
+  InstanceTable t;
+  t.setClasses({"background", "cup"});
+  for (int k = 0; k < 4; ++k) t.create({0.2, 0.8}, 0);
+  for (int id : {1, 3, 4}) t.observe(id, {0.2, 0.8}, 1);  // instances 1, 3, 4 established (2 observations)
+  s.detected = detectedInstances({0, 3}, t, 2);  // instance 3 detected this frame, 1 and 4 missed
+  EXPECT_TRUE(map::updatesObjectProbability(s, 3)) << "detected: outside its mask pulls p_o down";
+  EXPECT_FALSE(map::updatesObjectProbability(s, 1)) << "missed entirely: p_o kept";
+  EXPECT_FALSE(map::updatesObjectProbability(s, 4));
+  EXPECT_TRUE(map::updatesObjectProbability(s, 2)) << "not established (1 observation): its misses still count";
+  EXPECT_FALSE(map::updatesObjectProbability(s, 9)) << "created after the list was made: not detected";
+  EXPECT_TRUE(map::updatesObjectProbability(s, 0)) << "background surfels always average";
+  s.detected = detectedInstances({}, t, 2);  // a frame without detections
+  EXPECT_FALSE(map::updatesObjectProbability(s, 1));
+}

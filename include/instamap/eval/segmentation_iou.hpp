@@ -34,6 +34,10 @@ struct ObjectIou {
   int frames = 0;             ///< frames where the object is visible
   double single_frame = 0.0;  ///< mean over those frames
   double map = 0.0;
+  /// Pixel totals over all frames of the matched map instance: precision =
+  /// |map ∩ gt| / |map|, recall = |map ∩ gt| / |gt| (0 when unmatched).
+  double map_precision = 0.0, map_recall = 0.0;
+  int map_instances = 0;      ///< map instances whose largest overlap is this object (1 = not split)
 };
 
 struct IouResult {

@@ -35,7 +35,19 @@ struct FusionConfig {
 struct PixelSemantics {
   cv::Mat instance;  ///< CV_32S instance id to give new/updated surfels (0 = none)
   cv::Mat p_object;  ///< CV_32F non-background probability of each pixel
+  /// Issue 10: per instance id, whether the frame detected it. When not
+  /// empty, a labelled surfel whose instance was not detected at all (a miss)
+  /// keeps its p_o: a miss is no evidence about this surfel, unlike being
+  /// outside its instance's mask. Empty: the paper's average over all frames.
+  std::vector<std::uint8_t> detected;
 };
+
+/// Whether a labelled surfel's p_o takes this frame's value (see PixelSemantics::detected).
+inline bool updatesObjectProbability(const PixelSemantics& s, std::int32_t instance) {
+  if (s.detected.empty() || instance == 0) return true;
+  const auto k = static_cast<std::size_t>(instance);
+  return k < s.detected.size() && s.detected[k] != 0;
+}
 
 struct FusionStats {
   std::size_t updated = 0, added = 0, removed_free_space = 0, merged = 0, removed_stale = 0, dropped_capacity = 0;

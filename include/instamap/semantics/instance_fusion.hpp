@@ -27,6 +27,12 @@ struct InstanceFusionConfig {
   bool extent_association = true;
   double extent_threshold = 0.5;   ///< E (share of the mask explained by the footprint) to join without U
   double merge_inside = 0.5;       ///< an instance lying this much inside a mask joined by another of its class merges into it
+  /// Issue 10: p_o ignores frames that missed the surfel's instance entirely
+  /// (false = the paper's average over every observing frame).
+  bool skip_missed_frames = true;
+  /// ... once the instance has this many observations: before that (a
+  /// possible false positive) misses still count as p = 0, so its surfels fade.
+  int skip_missed_after = 3;
   ExtentConfig extent;
 };
 
@@ -55,6 +61,12 @@ cv::Mat labelIndexMap(const map::SurfelMap& map, const map::RenderedModel& index
 /// id of the most probable mask among those above the threshold.
 map::PixelSemantics pixelSemantics(const std::vector<cv::Mat>& soft_masks, const std::vector<int>& ids,
                                    double mask_threshold, cv::Size size);
+
+/// PixelSemantics::detected for these per-detection instance ids (0 = none),
+/// sized for the table's ids; never empty. Instances with fewer than
+/// `established` observations count as detected (their misses are evidence).
+std::vector<std::uint8_t> detectedInstances(const std::vector<int>& instance_of, const InstanceTable& table,
+                                            int established);
 
 class InstanceFusion {
 public:
