@@ -3,6 +3,7 @@
 #include <csignal>
 #include <cstdio>
 #include <iostream>
+#include <stdexcept>
 
 #include <omp.h>
 #include <opencv2/imgcodecs.hpp>
@@ -21,6 +22,7 @@
 #include "instamap/pipeline/mapper.hpp"
 #include "instamap/semantics/instance_export.hpp"
 #include "instamap/semantics/segmenter.hpp"
+#include "instamap/synth/detector_sim.hpp"
 #include "run_report.hpp"
 
 namespace instamap::cli {
@@ -54,9 +56,17 @@ std::unique_ptr<tracking::RgbWeightProvider> makeWeightProvider(const std::strin
 
 std::unique_ptr<semantics::InstanceSegmenter> makeSegmenter(const std::string& spec, const io::Sequence& seq,
                                                            const std::filesystem::path& pred_dir, bool strict,
-                                                           std::uint64_t seed) {
+                                                           std::uint64_t seed, const std::string& model) {
   if (spec == "none") return nullptr;
-  if (spec == "simulated") return std::make_unique<semantics::SimulatedSegmenter>(seq.dir(), synth::DetectorSimConfig{}, seed);
+  if (spec == "simulated") {
+    synth::DetectorSimConfig dc;
+    try {
+      dc = synth::detectorModel(model);
+    } catch (const std::invalid_argument& e) {
+      throw UsageError(std::string("--detector: ") + e.what());
+    }
+    return std::make_unique<semantics::SimulatedSegmenter>(seq.dir(), dc, seed);
+  }
   if (spec == "predictions") {
     checkPredictionsFolder(pred_dir);
     return std::make_unique<semantics::PredictionsSegmenter>(pred_dir, strict);
@@ -100,7 +110,7 @@ int cmdRun(const ArgList& argv) {
   int frames = 0, threads = 0;
   bool quiet = false, print_config = false, describe = false, strict = false, no_refine = false, no_masks = false;
   bool overwrite = false;
-  std::string detections;
+  std::string detections, detector_model = "under";
   int seed = 1;
   Args a("run", "Track and map an RGB-D sequence (TUM layout): writes trajectory.txt (flushed per frame),\n"
                 "map.ply, report.json and frame_times.csv into --out. With detections (SEQUENCE/predictions,\n"
@@ -126,6 +136,8 @@ int cmdRun(const ArgList& argv) {
       .option("--no-refine", "turn boundary refinement off (ablation)", &no_refine)
       .option("--no-masks", "do not write masks/ (reprojected instance masks)", &no_masks)
       .option("--seed", "N", "seed of the simulated detector", &seed)
+      .option("--detector", "under|bleed|coarse", "error model of the simulated detector (see instamap synth --help)",
+              &detector_model)
       .option("--overwrite", "replace an earlier instamap run in --out (only its own files are removed first)", &overwrite)
       .option("--quiet", "no progress or summary output", &quiet);
   if (!a.parse(argv)) return 0;
@@ -151,7 +163,8 @@ int cmdRun(const ArgList& argv) {
   const io::Sequence seq = io::Sequence::open(seq_dir, so);
   const std::filesystem::path pred_dir = predictions.empty() ? seq.dir() / "predictions" : std::filesystem::path(predictions);
   if (!predictions.empty()) checkPredictionsFolder(pred_dir);
-  auto segmenter = makeSegmenter(detections, seq, pred_dir, strict, static_cast<std::uint64_t>(seed));
+  if (a.given("--detector") && detections != "simulated") throw UsageError("--detector goes with --detections simulated");
+  auto segmenter = makeSegmenter(detections, seq, pred_dir, strict, static_cast<std::uint64_t>(seed), detector_model);
   auto weight = makeWeightProvider(rgb_weight, cfg.pipeline.rgb_weight);
   const bool want_predicted_weight = rgb_weight == "predictions";
   const std::size_t n = frames > 0 ? std::min<std::size_t>(static_cast<std::size_t>(frames), seq.size()) : seq.size();

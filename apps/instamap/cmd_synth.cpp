@@ -1,13 +1,15 @@
 #include <iostream>
+#include <stdexcept>
 
 #include "args.hpp"
 #include "commands.hpp"
+#include "instamap/synth/detector_sim.hpp"
 #include "instamap/synth/sequence_writer.hpp"
 
 namespace instamap::cli {
 
 int cmdSynth(const ArgList& argv) {
-  std::string out, noise = "kinect", stretches;
+  std::string out, noise = "kinect", stretches, detector = "under";
   double start_angle = synth::CameraPathConfig{}.start_angle;
   int frames = 300, seed = 1, width = 640, height = 480;
   Args a("synth", "Render the built-in furnished room along a hand-held camera path as a TUM RGB-D\n"
@@ -21,7 +23,10 @@ int cmdSynth(const ArgList& argv) {
       .option("--height", "H", "image height", &height)
       .option("--stretches", "KINDS", "hard photometric stretches, comma-separated: exposure,blur,low-texture\n"
               "(about a third of 20-frame blocks; listed in stretches.txt)", &stretches)
-      .option("--start-angle", "RAD", "azimuth of the camera orbit at frame 0", &start_angle);
+      .option("--start-angle", "RAD", "azimuth of the camera orbit at frame 0", &start_angle)
+      .option("--detector", "under|bleed|coarse",
+              "error model of the simulated predictions: under-segmenting soft masks, masks bleeding 3 px\n"
+              "outwards, or Mask R-CNN-like 28x28 masks upsampled to the box", &detector);
   if (!a.parse(argv)) return 0;
   if (noise != "kinect" && noise != "none") throw UsageError("--noise: expected kinect or none, got '" + noise + "'");
   if (frames < 1) throw UsageError("--frames: must be at least 1");
@@ -33,6 +38,11 @@ int cmdSynth(const ArgList& argv) {
   cfg.width = width;
   cfg.height = height;
   cfg.path.start_angle = start_angle;
+  try {
+    cfg.detector = synth::detectorModel(detector);
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(std::string("--detector: ") + e.what());
+  }
   std::size_t pos = 0;
   while (!stretches.empty() && pos <= stretches.size()) {
     const std::size_t end = std::min(stretches.find(',', pos), stretches.size());
@@ -45,7 +55,7 @@ int cmdSynth(const ArgList& argv) {
   }
   const auto s = synth::writeSyntheticSequence(out, cfg);
   std::cout << "synthetic sequence: " << s.dir.string() << "\n  frames " << s.frames << " (" << width << "x" << height
-            << ", noise " << noise << ", seed " << seed << ")\n  objects " << s.objects << ", simulated detections "
+            << ", noise " << noise << ", seed " << seed << ", detector " << detector << ")\n  objects " << s.objects << ", simulated detections "
             << s.detections << "\n  written in " << s.seconds << " s\n";
   return 0;
 }

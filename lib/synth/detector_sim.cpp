@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 #include <map>
 #include <random>
 
@@ -60,7 +61,7 @@ cv::Mat softMask(const cv::Mat& inside_full, const DetectorSimConfig& cfg, float
   const cv::Rect bbox = cv::boundingRect(inside_full);
   if (bbox.empty()) return full;
   // Beyond this margin the ramp rounds to 0: work on the box around the object.
-  const int margin = static_cast<int>(std::ceil(cfg.boundary_offset_px + cfg.boundary_wobble_px * 3 +
+  const int margin = static_cast<int>(std::ceil(std::abs(cfg.boundary_offset_px) + cfg.boundary_wobble_px * 3 +
                                                 10 * cfg.boundary_softness_px)) + 2;
   const cv::Rect roi = (bbox + cv::Size(2 * margin, 2 * margin) - cv::Point(margin, margin)) &
                        cv::Rect(0, 0, inside_full.cols, inside_full.rows);
@@ -84,10 +85,36 @@ cv::Mat softMask(const cv::Mat& inside_full, const DetectorSimConfig& cfg, float
       m[u] = static_cast<std::uint8_t>(std::lround(255.0f * p));
     }
   }
+  if (cfg.coarse_mask_size > 0) {
+    // Mask R-CNN: the mask lives on an N x N grid over the object's box and is
+    // pasted back by bilinear upsampling; nothing outside the box.
+    const int n = cfg.coarse_mask_size;
+    cv::Mat small, up;
+    cv::resize(full(bbox), small, cv::Size(n, n), 0, 0, cv::INTER_AREA);
+    cv::resize(small, up, bbox.size(), 0, 0, cv::INTER_LINEAR);
+    full.setTo(0);
+    up.copyTo(full(bbox));
+  }
   return full;
 }
 
 }  // namespace
+
+DetectorSimConfig detectorModel(const std::string& name) {
+  DetectorSimConfig c;
+  if (name == "under") return c;
+  if (name == "bleed") {
+    c.boundary_offset_px = -3.0;
+    return c;
+  }
+  if (name == "coarse") {
+    c.boundary_offset_px = 0.0;
+    c.boundary_wobble_px = 0.5;
+    c.coarse_mask_size = 28;
+    return c;
+  }
+  throw std::invalid_argument("detector model: expected under, bleed or coarse, got '" + name + "'");
+}
 
 float softMaskValue(float d, float offset, float softness, float p_max) {
   return p_max / (1.0f + std::exp(-(d - offset) / softness));

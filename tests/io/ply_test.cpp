@@ -61,16 +61,13 @@ TEST(Ply, PointsFromSurfelMapsAndAsciiClouds) {
 namespace {
 
 std::string plyError(const std::filesystem::path& f, bool points) {
-  try {
+  return instamap::test::errorOf([&] {
     if (points) {
       instamap::io::readPlyPoints(f);
     } else {
       instamap::io::readMeshPly(f);
     }
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
+  });
 }
 
 }  // namespace

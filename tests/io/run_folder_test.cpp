@@ -14,18 +14,7 @@ using instamap::test::readText;
 using instamap::test::TempDir;
 using instamap::test::writeText;
 
-namespace {
-
-std::string errorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
-}
-
-}  // namespace
+using instamap::test::errorOf;
 
 TEST(OutputFolder, CreatesNewAndUsesEmptyFolders) {
   TempDir tmp;

@@ -8,6 +8,8 @@
 
 #include <unistd.h>
 
+#include "instamap/core/error.hpp"
+
 namespace instamap::test {
 
 TempDir::TempDir() {
@@ -46,6 +48,15 @@ synth::SynthConfig smallSynthConfig(int frames, int width, int height) {
 
 synth::SynthSummary makeSmallSequence(const std::filesystem::path& dir, int frames, int width, int height) {
   return synth::writeSyntheticSequence(dir, smallSynthConfig(frames, width, height));
+}
+
+std::string errorOf(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
 }
 
 std::filesystem::path dataDir() {

@@ -2,6 +2,7 @@
 // Helpers shared by the unit tests: temporary folders, small files, small
 // synthetic sequences.
 #include <filesystem>
+#include <functional>
 #include <string>
 
 #include "instamap/synth/sequence_writer.hpp"
@@ -29,6 +30,9 @@ std::string readText(const std::filesystem::path& file);
 synth::SynthConfig smallSynthConfig(int frames = 4, int width = 80, int height = 60);
 synth::SynthSummary makeSmallSequence(const std::filesystem::path& dir, int frames = 4, int width = 80,
                                       int height = 60);
+
+/// The message of the InputError that `f` throws, "" when it throws none.
+std::string errorOf(const std::function<void()>& f);
 
 /// ../shared/data (or $INSTAMAP_DATA_DIR); empty when it does not exist.
 std::filesystem::path dataDir();

@@ -111,3 +111,26 @@ TEST(DetectorSim, DeterministicAndSkipsTinyObjects) {
   cv::rectangle(tiny, cv::Rect(10, 10, 5, 5), cv::Scalar(1), cv::FILLED);
   EXPECT_TRUE(simulateDetections(tiny, kInstanceClass, kClasses, perfectRecall(), 1).instances.empty());
 }
+
+// Issue 10: the symmetric error models of the benchmark.
+TEST(DetectorSim, ErrorModelsUnderBleedAndCoarse) {
+  cv::Mat labels = cv::Mat::zeros(120, 160, CV_16UC1);
+  cv::circle(labels, {80, 60}, 30, cv::Scalar(1), cv::FILLED);
+  const std::vector<int> cls = {0, 1};
+  const std::vector<std::string> names = {"background", "ball"};
+  auto binaryArea = [&](const std::string& model) {
+    auto c = instamap::synth::detectorModel(model);
+    c.miss_probability = 0.0;
+    c.false_positive_rate = 0.0;
+    const auto fp = instamap::synth::simulateDetections(labels, cls, names, c, 7);
+    EXPECT_EQ(fp.instances.size(), 1u);
+    return fp.instances.empty() ? 0 : cv::countNonZero(fp.instances[0].mask > 127);
+  };
+  const int truth = cv::countNonZero(labels);
+  EXPECT_LT(binaryArea("under"), truth) << "under-segments";
+  EXPECT_GT(binaryArea("bleed"), truth) << "bleeds outwards";
+  const int coarse = binaryArea("coarse");
+  EXPECT_GT(coarse, truth * 8 / 10);
+  EXPECT_LT(coarse, truth * 12 / 10);
+  EXPECT_THROW(instamap::synth::detectorModel("perfect"), std::invalid_argument);
+}

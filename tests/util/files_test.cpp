@@ -14,20 +14,12 @@
 
 namespace fs = std::filesystem;
 using instamap::InputError;
+using instamap::test::errorOf;
 using instamap::test::readText;
 using instamap::test::TempDir;
 using instamap::test::writeText;
 
 namespace {
-
-std::string errorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
-}
 
 /// Sets RLIMIT_FSIZE (SIGXFSZ ignored, so writes past it fail with EFBIG) for
 /// its lifetime: a file-size limit stands in for a full disk.
