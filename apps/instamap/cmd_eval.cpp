@@ -179,6 +179,7 @@ int evalIou(const ArgList& argv) {
       e.set("map_precision", ob.map_precision);
       e.set("map_recall", ob.map_recall);
       e.set("map_instances", ob.map_instances);
+      e.set("area_fraction", ob.area_fraction);
       objs.push_back(e);
     }
     j.set("objects", objs);

@@ -1,6 +1,7 @@
 #include "instamap/eval/segmentation_iou.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 
 #include <opencv2/imgcodecs.hpp>
@@ -139,7 +140,9 @@ IouResult evaluateIou(const fs::path& sequence, const fs::path& run_dir, const I
   if (fs::exists(run_dir / "report.json")) {
     const json::Value report = json::parseFile(run_dir / "report.json");
     try {
-      expected = std::min(expected, static_cast<std::size_t>(std::max(0.0, report.numberAt("frames_processed"))));
+      const double n = report.numberAt("frames_processed");
+      if (!(n >= 0.0 && n == std::floor(n))) throw std::runtime_error("'frames_processed' must be a whole number");
+      expected = n < static_cast<double>(expected) ? static_cast<std::size_t>(n) : expected;
     } catch (const std::runtime_error& e) {
       throw InputError(run_dir / "report.json", e.what());
     }
@@ -274,6 +277,9 @@ IouResult evaluateIou(const fs::path& sequence, const fs::path& run_dir, const I
       o.map_recall = gtt > 0 ? inter_total[gid] / gtt : 0.0;
     }
     o.map_instances = fragments[gid];
+    o.area_fraction = o.frames > 0 && size.area() > 0
+                          ? gt_total[gid] / (static_cast<double>(o.frames) * static_cast<double>(size.area()))
+                          : 0.0;
     o.gt_class = gt.classes[static_cast<std::size_t>(gt.instance_class[static_cast<std::size_t>(gid)])];
     o.single_frame /= o.frames;
     o.map /= o.frames;

@@ -242,6 +242,12 @@ void appendNumber(std::string& out, double d) {
     return;
   }
   char buf[32];
+  // Whole numbers (counts, capacities, ids) as integers: 4000000, not 4e+06.
+  if (d == std::floor(d) && std::abs(d) < 9007199254740992.0) {
+    const auto r = std::to_chars(buf, buf + sizeof buf, static_cast<long long>(d));
+    out.append(buf, r.ptr);
+    return;
+  }
   const auto r = std::to_chars(buf, buf + sizeof buf, d);
   out.append(buf, r.ptr);
 }

@@ -107,3 +107,14 @@ TEST(Json, TypedGettersNameTheKey) {
   EXPECT_EQ(msg([&] { v.stringAt("missing"); }), "missing key 'missing'");
   EXPECT_DOUBLE_EQ(v.numberAt("n"), 2.0);
 }
+
+TEST(Json, WholeNumbersAreWrittenAsIntegers) {
+  json::Value v;
+  v.set("capacity", 4000000);
+  v.set("big", 9007199254740991.0);
+  v.set("half", 0.5);
+  v.set("tiny", 1e-7);
+  v.set("huge", 1e300);
+  EXPECT_EQ(v.dump(-1), R"({"capacity":4000000,"big":9007199254740991,"half":0.5,"tiny":1e-07,"huge":1e+300})");
+  EXPECT_DOUBLE_EQ(json::parse(v.dump(-1)).numberAt("huge"), 1e300);
+}

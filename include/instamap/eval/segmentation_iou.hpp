@@ -38,6 +38,7 @@ struct ObjectIou {
   /// |map ∩ gt| / |map|, recall = |map ∩ gt| / |gt| (0 when unmatched).
   double map_precision = 0.0, map_recall = 0.0;
   int map_instances = 0;      ///< map instances whose largest overlap is this object (1 = not split)
+  double area_fraction = 0.0;  ///< mean share of the image the object covers where visible
 };
 
 struct IouResult {
