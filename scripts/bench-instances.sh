@@ -7,6 +7,7 @@
 #   paper   - the paper's association (U against the rendered map) and p_o average
 #   extent  - association against each instance's 3D footprint, merging
 #   default - extent + p_o that ignores frames missing an established instance
+#   cut     - default + masks cut at depth edges and creases (semantics.geometric_cut)
 # then `eval iou` (per object: IoU, precision, recall, instances, area) and
 # `eval recon`. Prints the Markdown tables and writes build/bench-inst/table.md.
 # Usage: scripts/bench-instances.sh [THREADS]   (default 2)
@@ -23,8 +24,9 @@ mkdir -p "$out"
 [ -f "$out/orbit/groundtruth.txt" ] || "$bin" synth "$out/orbit" --frames 1200 --seed 3 > /dev/null
 echo '{"semantics": {"extent_association": false, "skip_missed_frames": false}}' > "$out/paper.json"
 echo '{"semantics": {"skip_missed_frames": false}}' > "$out/extent.json"
-runs=(arc:paper arc:extent arc:default arc-bleed:paper arc-bleed:default arc-coarse:paper arc-coarse:default
-      orbit:paper orbit:extent orbit:default)
+echo '{"semantics": {"geometric_cut": true}}' > "$out/cut.json"
+runs=(arc:paper arc:extent arc:default arc:cut arc-bleed:paper arc-bleed:default arc-bleed:cut
+      arc-coarse:paper arc-coarse:default arc-coarse:cut orbit:paper orbit:extent orbit:default orbit:cut)
 for rv in "${runs[@]}"; do
   seq="${rv%%:*}" v="${rv##*:}"
   dir="$out/runs/$seq-$v"

@@ -118,6 +118,12 @@ void visitAll(Visitor& v, MapperConfig& c) {
           "p_o ignores frames that did not detect the surfel's instance at all (false = the paper's average)");
   v.field("skip_missed_after", a.skip_missed_after,
           "... once the instance has this many observations (before: misses count, so false positives fade)", {1, 1e6});
+  v.field("geometric_cut", a.support.enabled,
+          "cut each mask where its core cannot reach over a continuous surface (depth edge or crease)");
+  v.field("geometric_depth_step", a.support.depth_step, "metres between neighbours at 1 m (times z^2 beyond)",
+          {0, 1, true});
+  v.field("geometric_crease_deg", a.support.crease_deg, "largest normal change between neighbours", {0, 180, true});
+  v.field("geometric_core_px", a.support.core_erosion_px, "seed: the mask eroded by this many pixels", {0, 64});
   v.field("extent_cell_px", a.extent.cell_px, "footprint grid cell (pixels)", {1, 64});
   v.field("extent_depth_margin", a.extent.depth_margin, "metres beyond an instance's depth range that still count",
           {0, 1});

@@ -103,7 +103,8 @@ FrameResult Mapper::process(const cv::Mat& rgb, const cv::Mat& depth, std::optio
                                                               index.index.size(), ac.extent);
         }
         sem = instance_fusion_.apply(d, semantics::labelIndexMap(map_, index), frame_, instances_,
-                                     footprints ? &*footprints : nullptr, &frame.levels[0].depth);
+                                     footprints ? &*footprints : nullptr, &frame.levels[0].depth,
+                                     &frame.levels[0].normal);
         for (const auto& [from, into] : sem.merges) map_.relabelInstance(from, into);
         r.semantics.merged = static_cast<int>(sem.merges.size());
       }

@@ -60,7 +60,7 @@ InstanceFusionResult InstanceFusion::apply(const FrameSegmentation& seg, const c
 
 InstanceFusionResult InstanceFusion::apply(const FrameSegmentation& seg, const cv::Mat& rendered, int frame,
                                            InstanceTable& table, const InstanceFootprints* footprints,
-                                           const cv::Mat* depth) const {
+                                           const cv::Mat* depth, const cv::Mat* normal) const {
   if (!table.setClasses(seg.classes)) throw std::invalid_argument("InstanceFusion: the class list differs from earlier frames'");
   InstanceFusionResult r;
   r.instance_of.assign(seg.instances.size(), 0);
@@ -72,10 +72,21 @@ InstanceFusionResult InstanceFusion::apply(const FrameSegmentation& seg, const c
   for (std::size_t k = 0; k < seg.instances.size(); ++k) {
     const io::PredictedInstance& d = seg.instances[k];
     if (d.score < config_.min_score) continue;
-    soft.push_back(d.mask);
+    if (config_.support.enabled && depth && normal) {
+      // Only the part its core reaches over a continuous surface labels pixels.
+      cv::Mat b0, outside;
+      cv::threshold(d.mask, b0, cut, 255, cv::THRESH_BINARY);
+      const cv::Mat keep = geometricSupport(b0, *depth, *normal, config_.support);
+      cv::bitwise_and(b0, ~keep, outside);
+      cv::Mat trimmed = d.mask.clone();
+      trimmed.setTo(0, outside);
+      soft.push_back(trimmed);
+    } else {
+      soft.push_back(d.mask);
+    }
     soft_of.push_back(k);
     cv::Mat b;
-    cv::threshold(d.mask, b, cut, 255, cv::THRESH_BINARY);
+    cv::threshold(soft.back(), b, cut, 255, cv::THRESH_BINARY);
     if (cv::countNonZero(b) < config_.min_mask_pixels) continue;
     binary.push_back(std::move(b));
     used.push_back(k);
