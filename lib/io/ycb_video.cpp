@@ -107,6 +107,13 @@ void checkMatrixHeader(const fs::path& file, const unsigned char* m, std::size_t
     if (n > kMaxElements) throw InputError(file, "MATLAB variable is too large (more than 2^22 values)");
   }
   if (n > element_bytes) throw InputError(file, "MATLAB variable declares more values than it stores");
+  // The name sub-element follows the dimensions (8-byte aligned): matio
+  // allocates its declared size, so it must be a real name's (fuzz_ycb_meta).
+  const std::size_t name_at = dims_type == 5 && (le32(m + 24) >> 16) ? 32 : 32 + ((dims_bytes + 7) & ~7u);
+  if (name_at + 8 > have) return;  // not within the inflated header: matio bounds it by the element's size
+  const std::uint32_t name_tag = le32(m + name_at);
+  const std::uint32_t name_bytes = name_tag >> 16 ? name_tag >> 16 : le32(m + name_at + 4);
+  if (name_bytes > 256 || name_bytes > element_bytes) throw InputError(file, "MATLAB variable has a malformed name");
 }
 
 /// A structural check of a MAT v5 file before matio reads it: matio trusts
@@ -129,7 +136,7 @@ void checkMat5(const fs::path& file) {
     if (type == 14) {  // miMATRIX
       checkMatrixHeader(file, d + p, static_cast<std::size_t>(8 + n), n);
     } else if (type == 15) {  // miCOMPRESSED: inflate the variable's header only
-      unsigned char head[96] = {};
+      unsigned char head[160] = {};
       z_stream z{};
       if (inflateInit(&z) != Z_OK) throw InputError(file, "cannot inflate a compressed MATLAB variable");
       z.next_in = const_cast<unsigned char*>(body);

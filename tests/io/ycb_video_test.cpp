@@ -60,6 +60,22 @@ TEST(YcbVideo, ForgedVariableSizesAreRejectedBeforeMatioAllocates) {
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("meta.mat: MATLAB variable is too large"), std::string::npos) << e.what();
   }
+  // Regression from the 30-minute run of fuzz_ycb_meta: sane dimensions but a
+  // name sub-element declaring 4 GB, which matio allocated.
+  mat.resize(128);
+  u32(14);
+  u32(136);
+  u32(6), u32(8), u32(6), u32(0);   // array flags: double
+  u32(5), u32(8), u32(3), u32(3);   // dimensions 3 x 3
+  u32(1), u32(0xFFFFFFF0u);         // name: miINT8, 4 GB
+  mat += std::string(96, '\0');
+  test::writeText(tmp / "meta.mat", mat);
+  try {
+    io::readYcbMeta(tmp / "meta.mat");
+    ADD_FAILURE() << "forged name size accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("meta.mat: MATLAB variable has a malformed name"), std::string::npos) << e.what();
+  }
   test::writeText(tmp / "meta.mat", "0000: 4d41 5444 hex dump, not a MAT file");
   EXPECT_THROW(io::readYcbMeta(tmp / "meta.mat"), InputError);
 }
