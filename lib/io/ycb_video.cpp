@@ -84,6 +84,12 @@ std::uint32_t le32(const unsigned char* p) {
 void checkMatrixHeader(const fs::path& file, const unsigned char* m, std::size_t have, std::uint64_t element_bytes) {
   // tag(8) | array flags: tag(8) + 8 bytes | dimensions: tag(8) + 4 bytes each
   if (have < 32) throw InputError(file, "MATLAB variable header is truncated");
+  // Array flags: one miUINT32 pair; the class must be a numeric or char array
+  // (YCB-Video's are): sparse, cell and struct arrays make matio allocate
+  // from further declared sizes.
+  if (le32(m + 8) != 6 || le32(m + 12) != 8) throw InputError(file, "MATLAB variable has malformed array flags");
+  const unsigned cls = m[16];
+  if (cls != 4 && (cls < 6 || cls > 15)) throw InputError(file, "MATLAB variable is not a numeric array");
   std::uint32_t dims_type = le32(m + 24), dims_bytes = 0;
   const unsigned char* dims = nullptr;
   if (dims_type >> 16) {  // small data element: size in the upper half, data packed in the tag
@@ -114,6 +120,14 @@ void checkMatrixHeader(const fs::path& file, const unsigned char* m, std::size_t
   const std::uint32_t name_tag = le32(m + name_at);
   const std::uint32_t name_bytes = name_tag >> 16 ? name_tag >> 16 : le32(m + name_at + 4);
   if (name_bytes > 256 || name_bytes > element_bytes) throw InputError(file, "MATLAB variable has a malformed name");
+  // The real part's tag follows the name: its size is bounded by the values.
+  const std::size_t data_at = name_tag >> 16 ? name_at + 8 : name_at + 8 + ((name_bytes + 7) & ~7u);
+  if (data_at + 8 > have) return;
+  const std::uint32_t data_tag = le32(m + data_at);
+  const std::uint64_t data_bytes = data_tag >> 16 ? data_tag >> 16 : le32(m + data_at + 4);
+  if (data_bytes > 8 * n + 8 || data_bytes > element_bytes) {
+    throw InputError(file, "MATLAB variable stores more bytes than its values need");
+  }
 }
 
 /// A structural check of a MAT v5 file before matio reads it: matio trusts

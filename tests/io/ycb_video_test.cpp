@@ -76,6 +76,23 @@ TEST(YcbVideo, ForgedVariableSizesAreRejectedBeforeMatioAllocates) {
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("meta.mat: MATLAB variable has a malformed name"), std::string::npos) << e.what();
   }
+  // Regression from the second 30-minute run: a sparse-class variable (class 5)
+  // whose further declared sizes matio allocated (3.3 GB).
+  mat.resize(128);
+  u32(14);
+  u32(72);
+  u32(6), u32(8), u32(5), u32(0);   // array flags: sparse
+  u32(5), u32(8), u32(3), u32(3);   // dimensions 3 x 3
+  u32(1), u32(1), u32('K'), u32(0); // name "K"
+  mat += std::string(40, '\0');
+  test::writeText(tmp / "meta.mat", mat);
+  try {
+    io::readYcbMeta(tmp / "meta.mat");
+    ADD_FAILURE() << "sparse variable accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("meta.mat: MATLAB variable is not a numeric array"), std::string::npos)
+        << e.what();
+  }
   test::writeText(tmp / "meta.mat", "0000: 4d41 5444 hex dump, not a MAT file");
   EXPECT_THROW(io::readYcbMeta(tmp / "meta.mat"), InputError);
 }
