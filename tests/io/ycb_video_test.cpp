@@ -1,5 +1,6 @@
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -38,61 +39,44 @@ TEST(YcbVideo, BadInputNamesTheFile) {
   }
 }
 
-// Regression from fuzz_ycb_meta: a 591-byte meta.mat whose variable declares
-// huge dimensions made matio allocate 3.8 GB. The sizes are now checked first.
-TEST(YcbVideo, ForgedVariableSizesAreRejectedBeforeMatioAllocates) {
-  test::TempDir tmp;
+namespace {
+
+/// A MAT v5 file: the 128-byte header, then one miMATRIX element of
+/// `element_bytes` whose first words are `words` (flags, dimensions, name...).
+std::string matFile(std::uint32_t element_bytes, const std::vector<std::uint32_t>& words, std::size_t padding) {
   std::string mat(116, ' ');
   mat.replace(0, 10, "MATLAB 5.0");
-  mat += std::string(8, '\0');                    // subsystem data offset
-  mat += std::string("\x00\x01IM", 4);            // version, endian indicator
+  mat += std::string(8, '\0');                  // subsystem data offset
+  mat += std::string("\x00\x01IM", 4);          // version, endian indicator
   auto u32 = [&](std::uint32_t v) { mat.append(reinterpret_cast<const char*>(&v), 4); };
   u32(14);  // miMATRIX
-  u32(48);  // bytes that follow
-  u32(6), u32(8), u32(6), u32(0);                  // array flags: double
-  u32(5), u32(8), u32(100000), u32(100000);        // dimensions 100000 x 100000
-  u32(1), u32(1), u32('K'), u32(0);                // name "K", padded
-  mat += std::string(8, '\0');
-  test::writeText(tmp / "meta.mat", mat);
-  try {
-    io::readYcbMeta(tmp / "meta.mat");
-    ADD_FAILURE() << "forged dimensions accepted";
-  } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("meta.mat: MATLAB variable is too large"), std::string::npos) << e.what();
+  u32(element_bytes);
+  for (std::uint32_t w : words) u32(w);
+  return mat + std::string(padding, '\0');
+}
+
+}  // namespace
+
+// Regressions from fuzz_ycb_meta: files of a few hundred bytes that made matio
+// allocate gigabytes. The declared sizes are now checked before matio reads.
+TEST(YcbVideo, ForgedVariableSizesAreRejectedBeforeMatioAllocates) {
+  test::TempDir tmp;
+  const auto f = tmp / "meta.mat";
+  struct Case {
+    std::string file, message;
+  };
+  const Case cases[] = {
+      // 10-second run: dimensions 100000 x 100000 in a 48-byte variable (3.8 GB).
+      {matFile(48, {6, 8, 6, 0, 5, 8, 100000, 100000, 1, 1, 'K', 0}, 8), "MATLAB variable is too large"},
+      // First 30-minute run: sane dimensions, a name declaring 4 GB.
+      {matFile(136, {6, 8, 6, 0, 5, 8, 3, 3, 1, 0xFFFFFFF0u}, 96), "MATLAB variable has a malformed name"},
+      // Second 30-minute run: a sparse-class variable (3.3 GB from its further sizes).
+      {matFile(72, {6, 8, 5, 0, 5, 8, 3, 3, 1, 1, 'K', 0}, 40), "MATLAB variable is not a numeric array"},
+      {"0000: 4d41 5444 hex dump, not a MAT file", "not a little-endian MATLAB v5 file"},
+  };
+  for (const Case& c : cases) {
+    test::writeText(f, c.file);
+    const std::string msg = test::errorOf([&] { io::readYcbMeta(f); });
+    EXPECT_NE(msg.find("meta.mat: " + c.message), std::string::npos) << msg;
   }
-  // Regression from the 30-minute run of fuzz_ycb_meta: sane dimensions but a
-  // name sub-element declaring 4 GB, which matio allocated.
-  mat.resize(128);
-  u32(14);
-  u32(136);
-  u32(6), u32(8), u32(6), u32(0);   // array flags: double
-  u32(5), u32(8), u32(3), u32(3);   // dimensions 3 x 3
-  u32(1), u32(0xFFFFFFF0u);         // name: miINT8, 4 GB
-  mat += std::string(96, '\0');
-  test::writeText(tmp / "meta.mat", mat);
-  try {
-    io::readYcbMeta(tmp / "meta.mat");
-    ADD_FAILURE() << "forged name size accepted";
-  } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("meta.mat: MATLAB variable has a malformed name"), std::string::npos) << e.what();
-  }
-  // Regression from the second 30-minute run: a sparse-class variable (class 5)
-  // whose further declared sizes matio allocated (3.3 GB).
-  mat.resize(128);
-  u32(14);
-  u32(72);
-  u32(6), u32(8), u32(5), u32(0);   // array flags: sparse
-  u32(5), u32(8), u32(3), u32(3);   // dimensions 3 x 3
-  u32(1), u32(1), u32('K'), u32(0); // name "K"
-  mat += std::string(40, '\0');
-  test::writeText(tmp / "meta.mat", mat);
-  try {
-    io::readYcbMeta(tmp / "meta.mat");
-    ADD_FAILURE() << "sparse variable accepted";
-  } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("meta.mat: MATLAB variable is not a numeric array"), std::string::npos)
-        << e.what();
-  }
-  test::writeText(tmp / "meta.mat", "0000: 4d41 5444 hex dump, not a MAT file");
-  EXPECT_THROW(io::readYcbMeta(tmp / "meta.mat"), InputError);
 }
