@@ -7,6 +7,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "instamap/core/error.hpp"
+#include "instamap/io/image_file.hpp"
 #include "instamap/io/tum_list.hpp"
 
 namespace fs = std::filesystem;
@@ -65,17 +66,6 @@ FrameInfo makeInfo(const fs::path& dir, const ListEntry& rgb, const std::string&
   return f;
 }
 
-cv::Mat readImage(const fs::path& file, int flags) {
-  if (!fs::exists(file)) throw InputError(file, "image file not found");
-  cv::Mat img;
-  try {
-    img = cv::imread(file.string(), flags);
-  } catch (const cv::Exception&) {
-    img.release();
-  }
-  if (img.empty()) throw InputError(file, "cannot decode image (corrupt or not an image)");
-  return img;
-}
 
 }  // namespace
 
@@ -141,7 +131,7 @@ Frame Sequence::load(std::size_t i) const {
   Frame f;
   f.index = i;
   f.info = frames_.at(i);
-  f.rgb = readImage(f.info.rgb, cv::IMREAD_UNCHANGED);
+  f.rgb = readImage(f.info.rgb, cv::IMREAD_UNCHANGED, "image file");
   if (f.rgb.depth() != CV_8U) {
     throw InputError(f.info.rgb, "colour image must be 8-bit, found " + std::to_string(8 * f.rgb.elemSize1()) + "-bit");
   }
@@ -152,7 +142,7 @@ Frame Sequence::load(std::size_t i) const {
   } else if (f.rgb.channels() != 3) {
     throw InputError(f.info.rgb, "colour image has " + std::to_string(f.rgb.channels()) + " channels");
   }
-  f.depth = readImage(f.info.depth, cv::IMREAD_UNCHANGED);
+  f.depth = readImage(f.info.depth, cv::IMREAD_UNCHANGED, "image file");
   if (f.depth.type() != CV_16UC1) {
     const std::string what = f.depth.depth() == CV_8U ? "8-bit" : "not 16-bit single-channel";
     throw InputError(f.info.depth, "depth image is " + what + "; expected a 16-bit single-channel PNG");

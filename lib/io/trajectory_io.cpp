@@ -10,6 +10,8 @@
 namespace instamap::io {
 namespace {
 
+constexpr const char* kTrajectoryHeader = "# timestamp tx ty tz qx qy qz qw (camera-to-world)\n";
+
 void appendShortest(std::string& out, double v) {
   char buf[32];
   const auto r = std::to_chars(buf, buf + sizeof buf, v);
@@ -60,7 +62,7 @@ std::string formatTumLine(double timestamp, const Pose& pose, const std::string&
 
 TrajectoryWriter::TrajectoryWriter(const std::filesystem::path& file) : path_(file), out_(file, std::ios::trunc) {
   if (!out_) throw InputError(file, "cannot open for writing");
-  out_ << "# timestamp tx ty tz qx qy qz qw (camera-to-world)\n";
+  out_ << kTrajectoryHeader;
   out_.flush();
 }
 
@@ -87,7 +89,7 @@ void writeTrajectory(const std::filesystem::path& file, const Trajectory& trajec
     throw InputError(file, "internal: one timestamp text per pose is needed");
   }
   util::AtomicFile f(file);
-  f.stream() << "# timestamp tx ty tz qx qy qz qw (camera-to-world)\n";
+  f.stream() << kTrajectoryHeader;
   for (std::size_t i = 0; i < trajectory.size(); ++i) {
     const auto& sp = trajectory[i];
     if (!std::isfinite(sp.timestamp) || !sp.pose.matrix().allFinite()) {

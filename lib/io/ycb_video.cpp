@@ -10,6 +10,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "instamap/core/error.hpp"
+#include "instamap/io/image_file.hpp"
 #include "instamap/util/input_file.hpp"
 
 namespace fs = std::filesystem;
@@ -63,9 +64,7 @@ std::vector<double> readNumeric(mat_t* mat, const fs::path& file, const char* na
 }
 
 cv::Mat readImage(const fs::path& file, int type, const char* what) {
-  if (!fs::exists(file)) throw InputError(file, std::string(what) + " not found");
-  cv::Mat m = cv::imread(file.string(), cv::IMREAD_UNCHANGED);
-  if (m.empty()) throw InputError(file, std::string("cannot decode ") + what);
+  const cv::Mat m = io::readImage(file, cv::IMREAD_UNCHANGED, what);
   if (m.type() != type) throw InputError(file, std::string(what) + " has the wrong pixel type");
   return m;
 }
@@ -92,7 +91,8 @@ void checkMatrixHeader(const fs::path& file, const unsigned char* m, std::size_t
   if (cls != 4 && (cls < 6 || cls > 15)) throw InputError(file, "MATLAB variable is not a numeric array");
   std::uint32_t dims_type = le32(m + 24), dims_bytes = 0;
   const unsigned char* dims = nullptr;
-  if (dims_type >> 16) {  // small data element: size in the upper half, data packed in the tag
+  const bool small_dims = (dims_type >> 16) != 0;
+  if (small_dims) {  // small data element: size in the upper half, data packed in the tag
     dims_bytes = dims_type >> 16;
     dims_type &= 0xFFFF;
     dims = m + 28;
@@ -115,7 +115,7 @@ void checkMatrixHeader(const fs::path& file, const unsigned char* m, std::size_t
   if (n > element_bytes) throw InputError(file, "MATLAB variable declares more values than it stores");
   // The name sub-element follows the dimensions (8-byte aligned): matio
   // allocates its declared size, so it must be a real name's (fuzz_ycb_meta).
-  const std::size_t name_at = dims_type == 5 && (le32(m + 24) >> 16) ? 32 : 32 + ((dims_bytes + 7) & ~7u);
+  const std::size_t name_at = small_dims ? 32 : 32 + ((dims_bytes + 7) & ~7u);
   if (name_at + 8 > have) return;  // not within the inflated header: matio bounds it by the element's size
   const std::uint32_t name_tag = le32(m + name_at);
   const std::uint32_t name_bytes = name_tag >> 16 ? name_tag >> 16 : le32(m + name_at + 4);
