@@ -41,7 +41,7 @@ add_library(instamap
   semantics/instance_table.cpp
   semantics/instance_fusion.cpp
   semantics/instance_extent.cpp
-  semantics/geometric_support.cpp
+  semantics/geometric_outline.cpp
   semantics/boundary_refinement.cpp
   semantics/instance_export.cpp
 )

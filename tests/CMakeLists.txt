@@ -27,7 +27,7 @@ instamap_test(test_map LABELS unit SOURCES map/surfel_map_test.cpp map/splat_ren
 instamap_test(test_tracking LABELS unit SOURCES tracking/residuals_test.cpp tracking/joint_tracker_test.cpp
   tracking/rgb_weight_test.cpp learn/logistic_regression_test.cpp)
 instamap_test(test_semantics LABELS unit SOURCES
-  semantics/instance_association_test.cpp semantics/instance_table_test.cpp semantics/instance_extent_test.cpp semantics/geometric_support_test.cpp semantics/instance_fusion_test.cpp
+  semantics/instance_association_test.cpp semantics/instance_table_test.cpp semantics/instance_extent_test.cpp semantics/geometric_outline_test.cpp semantics/instance_fusion_test.cpp
   semantics/boundary_refinement_test.cpp semantics/segmenter_test.cpp)
 instamap_test(test_pipeline LABELS unit SOURCES pipeline/mapper_test.cpp)
 # Interoperability with PCL (its headers compile slowly: one small binary).

@@ -118,12 +118,22 @@ void visitAll(Visitor& v, MapperConfig& c) {
           "p_o ignores frames that did not detect the surfel's instance at all (false = the paper's average)");
   v.field("skip_missed_after", a.skip_missed_after,
           "... once the instance has this many observations (before: misses count, so false positives fade)", {1, 1e6});
-  v.field("geometric_cut", a.support.enabled,
-          "cut each mask where its core cannot reach over a continuous surface (depth edge or crease)");
-  v.field("geometric_depth_step", a.support.depth_step, "metres between neighbours at 1 m (times z^2 beyond)",
+  v.field("outline", a.outline.enabled,
+          "move each mask's outline to the geometry: cut where its core cannot reach over a continuous surface, "
+          "grow up to outline_grow_px beyond it where it can");
+  v.field("outline_grow_px", a.outline.grow_px, "how far beyond the mask the outline may reach (0 = only cut)",
+          {0, 64});
+  v.field("outline_depth_step", a.outline.depth_step,
+          "neighbours further than this off each other's tangent plane are across a depth edge (metres at 1 m, times z^2 beyond)",
           {0, 1, true});
-  v.field("geometric_crease_deg", a.support.crease_deg, "largest normal change between neighbours", {0, 180, true});
-  v.field("geometric_core_px", a.support.core_erosion_px, "seed: the mask eroded by this many pixels", {0, 64});
+  v.field("outline_crease_deg", a.outline.crease_deg, "a larger normal change (over outline_crease_reach_px) is a crease",
+          {0, 180, true});
+  v.field("outline_convex_passes", a.outline.convex_passes,
+          "convex creases do not stop the outline beyond the mask either (inside it they never do: a box's edges)");
+  v.field("outline_crease_reach_px", a.outline.crease_reach_px,
+          "a step's new normal is compared with the one this many pixels behind (smoothed creases turn gradually)",
+          {1, 16});
+  v.field("outline_core_px", a.outline.core_erosion_px, "seed: the mask eroded by this many pixels", {0, 64});
   v.field("extent_cell_px", a.extent.cell_px, "footprint grid cell (pixels)", {1, 64});
   v.field("extent_depth_margin", a.extent.depth_margin, "metres beyond an instance's depth range that still count",
           {0, 1});

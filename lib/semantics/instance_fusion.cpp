@@ -55,12 +55,12 @@ std::vector<std::uint8_t> detectedInstances(const std::vector<int>& instance_of,
 
 InstanceFusionResult InstanceFusion::apply(const FrameSegmentation& seg, const cv::Mat& rendered, int frame,
                                            InstanceTable& table) const {
-  return apply(seg, rendered, frame, table, nullptr, nullptr);
+  return apply(seg, rendered, frame, table, nullptr, nullptr, nullptr, nullptr);
 }
 
 InstanceFusionResult InstanceFusion::apply(const FrameSegmentation& seg, const cv::Mat& rendered, int frame,
                                            InstanceTable& table, const InstanceFootprints* footprints,
-                                           const cv::Mat* depth, const cv::Mat* normal) const {
+                                           const cv::Mat* depth, const cv::Mat* normal, const cv::Mat* vertex) const {
   if (!table.setClasses(seg.classes)) throw std::invalid_argument("InstanceFusion: the class list differs from earlier frames'");
   InstanceFusionResult r;
   r.instance_of.assign(seg.instances.size(), 0);
@@ -72,15 +72,8 @@ InstanceFusionResult InstanceFusion::apply(const FrameSegmentation& seg, const c
   for (std::size_t k = 0; k < seg.instances.size(); ++k) {
     const io::PredictedInstance& d = seg.instances[k];
     if (d.score < config_.min_score) continue;
-    if (config_.support.enabled && depth && normal) {
-      // Only the part its core reaches over a continuous surface labels pixels.
-      cv::Mat b0, outside;
-      cv::threshold(d.mask, b0, cut, 255, cv::THRESH_BINARY);
-      const cv::Mat keep = geometricSupport(b0, *depth, *normal, config_.support);
-      cv::bitwise_and(b0, ~keep, outside);
-      cv::Mat trimmed = d.mask.clone();
-      trimmed.setTo(0, outside);
-      soft.push_back(trimmed);
+    if (config_.outline.enabled && vertex && normal) {
+      soft.push_back(geometricOutline(d.mask, config_.mask_threshold, *vertex, *normal, config_.outline));
     } else {
       soft.push_back(d.mask);
     }

@@ -11,7 +11,7 @@
 #include "instamap/map/splat_renderer.hpp"
 #include "instamap/map/surfel_fusion.hpp"
 #include "instamap/map/surfel_map.hpp"
-#include "instamap/semantics/geometric_support.hpp"
+#include "instamap/semantics/geometric_outline.hpp"
 #include "instamap/semantics/instance_extent.hpp"
 #include "instamap/semantics/instance_table.hpp"
 #include "instamap/semantics/segmenter.hpp"
@@ -35,7 +35,7 @@ struct InstanceFusionConfig {
   /// possible false positive) misses still count as p = 0, so its surfels fade.
   int skip_missed_after = 3;
   ExtentConfig extent;
-  GeometricSupportConfig support;  ///< masks cut at depth edges and creases before they label pixels
+  GeometricOutlineConfig outline;  ///< mask outlines moved to depth edges and creases before they label pixels
 };
 
 struct InstanceFusionResult {
@@ -87,7 +87,7 @@ public:
   /// here; the caller relabels the map's surfels).
   InstanceFusionResult apply(const FrameSegmentation& segmentation, const cv::Mat& rendered_instances, int frame,
                              InstanceTable& table, const InstanceFootprints* footprints, const cv::Mat* depth,
-                             const cv::Mat* normal = nullptr) const;
+                             const cv::Mat* normal = nullptr, const cv::Mat* vertex = nullptr) const;
 
   const InstanceFusionConfig& config() const { return config_; }
 

@@ -1,0 +1,95 @@
+#pragma once
+/// A detection's outline moved to the geometry (issue 10). Detectors miss an
+/// object's rim (under-segmentation) or spill over it (bleeding, blobby
+/// Mask R-CNN outlines); the depth image has what the mask lacks: an object
+/// on a table is bounded by depth discontinuities (its silhouette) and
+/// concave creases (where it stands on the support). As in MaskFusion, the
+/// mask is cut there, and as in the seed paper's boundary refinement, the
+/// object side of that boundary is pulled in:
+///
+///   - the core (the binary mask eroded by `core_erosion_px`) is grown
+///     outwards (each step away from the core, so that one gap in the
+///     boundary lets the outline through only there, not all round) over
+///     4-neighbours that lie on one continuous surface (sameSurface): no
+///     depth jump between the two, and no crease between the new point and
+///     the one `crease_reach_px` pixels behind it (a smoothed crease turns
+///     a little at each pixel);
+///     convex edges pass inside the mask (a box's edges), beyond it only
+///     with `convex_passes`;
+///   - growth may leave the mask by at most `grow_px` pixels (0: it only
+///     cuts), so a missed rim is reached up to the object's true boundary;
+///   - mask pixels it does not reach are cut (p = 0) unless they have no
+///     valid geometry (no evidence either way), and reached pixels get at
+///     least the core's mean probability.
+#include <algorithm>
+#include <cmath>
+#include <utility>
+
+#include <opencv2/core.hpp>
+
+#include "instamap/core/pose.hpp"
+#include "instamap/map/splat_renderer.hpp"
+#include "instamap/map/surfel_map.hpp"
+
+namespace instamap::semantics {
+
+struct GeometricOutlineConfig {
+  bool enabled = true;           ///< off: masks are used as detected
+  int grow_px = 6;               ///< how far beyond the mask the outline may reach (0 = only cut)
+  double depth_step = 0.01;      ///< metres off the tangent plane between neighbours at 1 m, times z^2 beyond
+  double crease_deg = 35.0;      ///< a larger normal change across a step is a crease
+  bool convex_passes = false;    ///< convex creases pass beyond the mask too (inside it they always do)
+  /// A step's new normal is compared with the one this many pixels behind
+  /// (a smoothed crease turns over several pixels, a little at each).
+  int crease_reach_px = 3;
+  int core_erosion_px = 3;       ///< the seed: the mask eroded by this much (the mask itself if that is empty)
+};
+
+/// Whether the surface bends by more than `cos_crease` between two valid
+/// points (a convex bend, normals diverging along x1 -> x2, passes when
+/// `convex_passes`).
+inline bool isCrease(const cv::Vec3f& x1, const cv::Vec3f& n1, const cv::Vec3f& x2, const cv::Vec3f& n2,
+                     float cos_crease, bool convex_passes) {
+  if (n1.dot(n2) > cos_crease) return false;
+  return !(convex_passes && (x2 - x1).dot(n2 - n1) > 0.0f);
+}
+
+/// Whether two neighbouring points (camera frame, z <= 0 = invalid) with
+/// normals facing the camera (NaN = invalid) lie on one continuous surface:
+/// neither lies further than the window off the other's tangent plane, and
+/// the surface does not bend by more than `cos_crease` between them (a
+/// convex bend passes when `convex_passes`).
+inline bool sameSurface(const cv::Vec3f& x1, const cv::Vec3f& n1, const cv::Vec3f& x2, const cv::Vec3f& n2,
+                        float depth_step, float cos_crease, bool convex_passes) {
+  if (!(x1[2] > 0.0f) || !(x2[2] > 0.0f) || std::isnan(n1[0]) || std::isnan(n2[0])) return false;
+  // The step off each point's tangent plane: small along any surface, even
+  // one seen at a grazing angle; large into what lies behind a silhouette
+  // for the point that faces the camera.
+  const float zm = 0.5f * (x1[2] + x2[2]);
+  const cv::Vec3f d = x2 - x1;
+  const float off = std::max(std::abs(d.dot(n1)), std::abs(d.dot(n2)));
+  if (!(off < depth_step * std::max(1.0f, zm * zm))) return false;
+  return !isCrease(x1, n1, x2, n2, cos_crease, convex_passes);
+}
+
+/// The soft mask (CV_8UC1, round(255 p)) with its outline moved to the
+/// geometry: binary mask = bytes above `mask_threshold` (a probability);
+/// `vertex` CV_32FC3 camera-frame points (NaN x or z <= 0 = invalid),
+/// `normal` CV_32FC3 (NaN = invalid). Returns the mask unchanged when
+/// `config.enabled` is false or the binary mask is empty.
+cv::Mat geometricOutline(const cv::Mat& soft_mask, double mask_threshold, const cv::Mat& vertex,
+                         const cv::Mat& normal, const GeometricOutlineConfig& config);
+
+/// The surface the outline follows, in the camera frame at `camera_to_world`:
+/// at pixels of the point index map, its surfel's position and normal
+/// (fused over many frames, so far less noisy than one depth image); at the
+/// others, and where the surfel's depth differs from the frame's by more than
+/// `occlusion_margin` (metres at 1 m, times z^2 beyond: a surfel behind the
+/// surface seen through a gap of the index map), the frame's own
+/// `frame_vertex` / `frame_normal`. Normals face the camera. Returns
+/// {vertex, normal}, CV_32FC3.
+std::pair<cv::Mat, cv::Mat> surfaceGeometry(const map::SurfelMap& map, const map::RenderedModel& index_map,
+                                            const Pose& camera_to_world, const cv::Mat& frame_vertex,
+                                            const cv::Mat& frame_normal, float occlusion_margin);
+
+}  // namespace instamap::semantics

@@ -1,0 +1,139 @@
+#include "instamap/semantics/geometric_outline.hpp"
+
+#include <cmath>
+#include <vector>
+
+#include <opencv2/imgproc.hpp>
+
+namespace instamap::semantics {
+
+cv::Mat geometricOutline(const cv::Mat& soft, double mask_threshold, const cv::Mat& vertex, const cv::Mat& normal,
+                         const GeometricOutlineConfig& config) {
+  if (!config.enabled) return soft;
+  const double cut = std::floor(255.0 * mask_threshold);  // bytes above it are in the mask
+  cv::Mat mask;
+  cv::threshold(soft, mask, cut, 255, cv::THRESH_BINARY);
+  const cv::Rect tight = cv::boundingRect(mask);
+  if (tight.empty()) return soft;
+  const int g = std::max(0, config.grow_px);
+  const cv::Rect box = (tight + cv::Size(2 * g, 2 * g) - cv::Point(g, g)) & cv::Rect(0, 0, soft.cols, soft.rows);
+  // Where the outline may go: the mask, widened by grow_px.
+  cv::Mat allowed;
+  if (g > 0) {
+    cv::dilate(mask(box), allowed, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * g + 1, 2 * g + 1)));
+  } else {
+    allowed = mask(box);
+  }
+  cv::Mat core;
+  const int e = std::max(0, config.core_erosion_px);
+  cv::erode(mask(box), core, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * e + 1, 2 * e + 1)));
+  if (cv::countNonZero(core) == 0) core = mask(box).clone();
+  const auto step = static_cast<float>(config.depth_step);
+  const auto cos_crease = static_cast<float>(std::cos(config.crease_deg * 3.14159265358979323846 / 180.0));
+  cv::Mat reached = cv::Mat::zeros(box.size(), CV_8UC1);
+  std::vector<cv::Point> queue;
+  double core_sum = 0.0;
+  for (int v = 0; v < box.height; ++v)
+    for (int u = 0; u < box.width; ++u) {
+      if (!core.at<std::uint8_t>(v, u)) continue;
+      core_sum += soft.at<std::uint8_t>(v + box.y, u + box.x);
+      if (!(vertex.at<cv::Vec3f>(v + box.y, u + box.x)[2] > 0.0f)) continue;
+      reached.at<std::uint8_t>(v, u) = 255;
+      queue.emplace_back(u, v);
+    }
+  // Distance to the core: outside it, every step must lead away from it.
+  cv::Mat from_core;
+  cv::distanceTransform(~core, from_core, cv::DIST_L2, cv::DIST_MASK_PRECISE);
+  const auto fill = static_cast<std::uint8_t>(std::lround(core_sum / std::max(1, cv::countNonZero(core))));
+  const cv::Point dirs[4] = {{1, 0}, {-1, 0}, {0, 1}, {0, -1}};
+  const cv::Rect local(0, 0, box.width, box.height);
+  const cv::Rect image(0, 0, soft.cols, soft.rows);
+  const int reach = std::max(1, config.crease_reach_px) - 1;  // beyond p itself
+  // Within the detected mask a convex edge (a box's) is part of the object;
+  // beyond it, only when the config says so.
+  const cv::Mat in_mask = mask(box);
+  auto convexPasses = [&](cv::Point r) { return config.convex_passes || in_mask.at<std::uint8_t>(r) != 0; };
+  // From local point p, up to `reach` steps along d: the furthest valid image point (p's own at worst).
+  auto furthestValid = [&](cv::Point p, cv::Point d) {
+    cv::Point best = p + box.tl();
+    for (int k = 1; k <= reach; ++k) {
+      const cv::Point q = p + box.tl() + k * d;
+      if (!image.contains(q) || !(vertex.at<cv::Vec3f>(q)[2] > 0.0f) || std::isnan(normal.at<cv::Vec3f>(q)[0])) break;
+      best = q;
+    }
+    return best;
+  };
+  for (std::size_t q = 0; q < queue.size(); ++q) {
+    const cv::Point p = queue[q];
+    const cv::Vec3f& x = vertex.at<cv::Vec3f>(p + box.tl());
+    const cv::Vec3f& n = normal.at<cv::Vec3f>(p + box.tl());
+    for (const cv::Point& d : dirs) {
+      const cv::Point r = p + d;
+      if (!local.contains(r) || !allowed.at<std::uint8_t>(r) || reached.at<std::uint8_t>(r)) continue;
+      if (!(from_core.at<float>(r) > from_core.at<float>(p))) continue;  // outwards only
+      if (!sameSurface(x, n, vertex.at<cv::Vec3f>(r + box.tl()), normal.at<cv::Vec3f>(r + box.tl()), step, -2.0f,
+                       true)) {
+        continue;  // a depth jump (or an invalid point)
+      }
+      // The crease test looks back along the step's direction: the new point
+      // against the one up to `reach` pixels behind it, so a smoothed crease
+      // stops growth where its turn adds up, and a sharp one right at it.
+      const cv::Point a = furthestValid(p, -d), b = r + box.tl();
+      if (isCrease(vertex.at<cv::Vec3f>(a), normal.at<cv::Vec3f>(a), vertex.at<cv::Vec3f>(b), normal.at<cv::Vec3f>(b),
+                   cos_crease, convexPasses(r))) {
+        continue;
+      }
+      reached.at<std::uint8_t>(r) = 255;
+      queue.push_back(r);
+    }
+  }
+  cv::Mat out = soft.clone();
+  for (int v = 0; v < box.height; ++v) {
+    const auto* a = allowed.ptr<std::uint8_t>(v);
+    const auto* in = reached.ptr<std::uint8_t>(v);
+    const auto* m = in_mask.ptr<std::uint8_t>(v);
+    const auto* x = vertex.ptr<cv::Vec3f>(v + box.y) + box.x;
+    const auto* n = normal.ptr<cv::Vec3f>(v + box.y) + box.x;
+    auto* o = out.ptr<std::uint8_t>(v + box.y) + box.x;
+    for (int u = 0; u < box.width; ++u) {
+      if (!a[u]) continue;
+      if (in[u]) {
+        o[u] = std::max(o[u], fill);
+      } else if (!m[u] || (x[u][2] > 0.0f && !std::isnan(n[u][0]))) {
+        o[u] = 0;  // beyond the outline (a mask pixel without geometry keeps its detection)
+      }
+    }
+  }
+  return out;
+}
+
+std::pair<cv::Mat, cv::Mat> surfaceGeometry(const map::SurfelMap& map, const map::RenderedModel& index_map,
+                                            const Pose& camera_to_world, const cv::Mat& frame_vertex,
+                                            const cv::Mat& frame_normal, float occlusion_margin) {
+  cv::Mat vertex = frame_vertex.clone(), normal = frame_normal.clone();
+  const Eigen::Isometry3f world_to_camera = camera_to_world.inverse().cast<float>();
+  const Eigen::Matrix3f R = world_to_camera.linear();
+#pragma omp parallel for schedule(static)
+  for (int v = 0; v < vertex.rows; ++v) {
+    const int* idx = index_map.index.ptr<int>(v);
+    auto* x = vertex.ptr<cv::Vec3f>(v);
+    auto* n = normal.ptr<cv::Vec3f>(v);
+    for (int u = 0; u < vertex.cols; ++u) {
+      if (idx[u] < 0) continue;
+      const auto i = static_cast<std::size_t>(idx[u]);
+      const Eigen::Vector3f p = world_to_camera * map.position[i];
+      // A point index map shows surfels behind the surface through its gaps
+      // (each surfel owns one pixel); where the frame measured something
+      // else, the frame's point is the surface.
+      const float z = x[u][2];
+      if (!(z > 0.0f) || std::abs(p.z() - z) > occlusion_margin * std::max(1.0f, z * z)) continue;
+      Eigen::Vector3f m = R * map.normal[i];
+      if (m.dot(p) > 0.0f) m = -m;
+      x[u] = {p.x(), p.y(), p.z()};
+      n[u] = {m.x(), m.y(), m.z()};
+    }
+  }
+  return {vertex, normal};
+}
+
+}  // namespace instamap::semantics
