@@ -1,2 +1,4 @@
 add_executable(instamap_bench_kernels kernels.cpp)
 target_link_libraries(instamap_bench_kernels PRIVATE instamap::instamap benchmark::benchmark OpenMP::OpenMP_CXX instamap_strict_options)
+add_executable(instamap_bench_mask_quality mask_quality.cpp)
+target_link_libraries(instamap_bench_mask_quality PRIVATE instamap::instamap instamap_strict_options)
