@@ -2,7 +2,9 @@
 // truth, as detected and after semantics::geometricOutline (issue 10). A
 // development tool for the outline's rule: it needs no mapping, so a setting
 // is judged on a few hundred frames in seconds; the map's numbers come from
-// scripts/bench-instances.sh.
+// scripts/bench-instances.sh. It outlines on the frame's own (noisy) depth and
+// normals; the mapper uses the fused map's surface where it has one, so the
+// pipeline's outlines are better than these.
 //
 // Usage: instamap_bench_mask_quality SEQ [--config FILE] [--stride N]
 //   SEQ: a folder written by `instamap synth` (labels/, predictions/);
