@@ -12,6 +12,7 @@
 //   when the file leaves semantics.outline off).
 // Prints, per ground-truth object and as a mean over objects, the pixel
 // precision, recall and IoU summed over the frames.
+#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <iostream>
@@ -77,6 +78,8 @@ int main(int argc, char** argv) {
     const double threshold = config.semantics.association.mask_threshold;
     const double cut = std::floor(255.0 * threshold);
     std::map<int, Counts> raw, refined;
+    double outline_ms = 0.0;
+    int outlines = 0;
     for (std::size_t f = 0; f < seq.size(); f += static_cast<std::size_t>(stride)) {
       const io::Frame frame = seq.load(f);
       const cv::Mat labels = cv::imread((dir / "labels" / (frame.info.stem + ".png")).string(), cv::IMREAD_UNCHANGED);
@@ -95,8 +98,11 @@ int main(int argc, char** argv) {
         for (const auto& [k, n] : votes)
           if (n > best) best = n, id = k;
         const cv::Mat gt = labels == id;
+        const auto t0 = std::chrono::steady_clock::now();
         const cv::Mat after =
             semantics::geometricOutline(d.mask, threshold, pyr.levels[0].vertex, pyr.levels[0].normal, outline) > cut;
+        outline_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+        ++outlines;
         if (!dump.empty()) {
           cv::Mat vis(gt.rows, 2 * gt.cols, CV_8UC3, cv::Scalar(0, 0, 0));
           for (int side = 0; side < 2; ++side) {
@@ -126,6 +132,7 @@ int main(int argc, char** argv) {
         refined[id].add(after, gt);
       }
     }
+    std::printf("outline: %.3f ms per mask (%d masks)\n", outline_ms / std::max(1, outlines), outlines);
     std::printf("object  detected: prec  rec   IoU   outlined: prec  rec   IoU\n");
     double mean[6] = {};
     for (const auto& [id, c] : raw) {

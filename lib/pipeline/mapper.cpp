@@ -102,14 +102,16 @@ FrameResult Mapper::process(const cv::Mat& rgb, const cv::Mat& depth, std::optio
           footprints = semantics::InstanceFootprints::project(map_, pose_, renderer_.intrinsics(),
                                                               index.index.size(), ac.extent);
         }
-        std::pair<cv::Mat, cv::Mat> surface;
         if (ac.outline.enabled) {
-          surface = semantics::surfaceGeometry(map_, index, pose_, frame.levels[0].vertex, frame.levels[0].normal,
-                                               static_cast<float>(ac.outline.depth_step));
+          std::vector<cv::Mat> masks;
+          for (const auto& det : d.instances) masks.push_back(det.mask);
+          semantics::surfaceGeometry(map_, index, pose_, frame.levels[0].vertex, frame.levels[0].normal,
+                                     static_cast<float>(ac.outline.depth_step),
+                                     semantics::outlineRegion(masks, ac.mask_threshold, ac.outline), surface_);
         }
         sem = instance_fusion_.apply(d, semantics::labelIndexMap(map_, index), frame_, instances_,
                                      footprints ? &*footprints : nullptr, &frame.levels[0].depth,
-                                     &surface.second, &surface.first);
+                                     &surface_.normal, &surface_.vertex);
         for (const auto& [from, into] : sem.merges) map_.relabelInstance(from, into);
         r.semantics.merged = static_cast<int>(sem.merges.size());
       }

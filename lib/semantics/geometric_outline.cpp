@@ -43,7 +43,7 @@ cv::Mat geometricOutline(const cv::Mat& soft, double mask_threshold, const cv::M
     }
   // Distance to the core: outside it, every step must lead away from it.
   cv::Mat from_core;
-  cv::distanceTransform(~core, from_core, cv::DIST_L2, cv::DIST_MASK_PRECISE);
+  cv::distanceTransform(~core, from_core, cv::DIST_L2, cv::DIST_MASK_5);
   const auto fill = static_cast<std::uint8_t>(std::lround(core_sum / std::max(1, cv::countNonZero(core))));
   const cv::Point dirs[4] = {{1, 0}, {-1, 0}, {0, 1}, {0, -1}};
   const cv::Rect local(0, 0, box.width, box.height);
@@ -79,8 +79,9 @@ cv::Mat geometricOutline(const cv::Mat& soft, double mask_threshold, const cv::M
       // against the one up to `reach` pixels behind it, so a smoothed crease
       // stops growth where its turn adds up, and a sharp one right at it.
       const cv::Point a = furthestValid(p, -d), b = r + box.tl();
+      const float zb = vertex.at<cv::Vec3f>(b)[2];
       if (isCrease(vertex.at<cv::Vec3f>(a), normal.at<cv::Vec3f>(a), vertex.at<cv::Vec3f>(b), normal.at<cv::Vec3f>(b),
-                   cos_crease, convexPasses(r))) {
+                   cos_crease, convexPasses(r), step * std::max(1.0f, zb * zb))) {
         continue;
       }
       reached.at<std::uint8_t>(r) = 255;
@@ -107,18 +108,28 @@ cv::Mat geometricOutline(const cv::Mat& soft, double mask_threshold, const cv::M
   return out;
 }
 
-std::pair<cv::Mat, cv::Mat> surfaceGeometry(const map::SurfelMap& map, const map::RenderedModel& index_map,
-                                            const Pose& camera_to_world, const cv::Mat& frame_vertex,
-                                            const cv::Mat& frame_normal, float occlusion_margin) {
-  cv::Mat vertex = frame_vertex.clone(), normal = frame_normal.clone();
+void surfaceGeometry(const map::SurfelMap& map, const map::RenderedModel& index_map, const Pose& camera_to_world,
+                     const cv::Mat& frame_vertex, const cv::Mat& frame_normal, float occlusion_margin,
+                     const cv::Rect& region, SurfaceImage& surface) {
+  if (surface.vertex.size() != frame_vertex.size()) {
+    surface.vertex = cv::Mat::zeros(frame_vertex.size(), CV_32FC3);
+    surface.normal = cv::Mat(frame_vertex.size(), CV_32FC3, cv::Scalar::all(std::nanf("")));
+    surface.region = {};
+  }
+  surface.vertex(surface.region).setTo(cv::Scalar::all(0));  // the last frame's region
+  const cv::Rect roi = region & cv::Rect(0, 0, frame_vertex.cols, frame_vertex.rows);
+  surface.region = roi;
+  if (roi.empty()) return;
+  frame_vertex(roi).copyTo(surface.vertex(roi));
+  frame_normal(roi).copyTo(surface.normal(roi));
   const Eigen::Isometry3f world_to_camera = camera_to_world.inverse().cast<float>();
   const Eigen::Matrix3f R = world_to_camera.linear();
 #pragma omp parallel for schedule(static)
-  for (int v = 0; v < vertex.rows; ++v) {
+  for (int v = roi.y; v < roi.y + roi.height; ++v) {
     const int* idx = index_map.index.ptr<int>(v);
-    auto* x = vertex.ptr<cv::Vec3f>(v);
-    auto* n = normal.ptr<cv::Vec3f>(v);
-    for (int u = 0; u < vertex.cols; ++u) {
+    auto* x = surface.vertex.ptr<cv::Vec3f>(v);
+    auto* n = surface.normal.ptr<cv::Vec3f>(v);
+    for (int u = roi.x; u < roi.x + roi.width; ++u) {
       if (idx[u] < 0) continue;
       const auto i = static_cast<std::size_t>(idx[u]);
       const Eigen::Vector3f p = world_to_camera * map.position[i];
@@ -133,7 +144,20 @@ std::pair<cv::Mat, cv::Mat> surfaceGeometry(const map::SurfelMap& map, const map
       n[u] = {m.x(), m.y(), m.z()};
     }
   }
-  return {vertex, normal};
+}
+
+cv::Rect outlineRegion(const std::vector<cv::Mat>& soft_masks, double mask_threshold,
+                       const GeometricOutlineConfig& config) {
+  const double cut = std::floor(255.0 * mask_threshold);
+  cv::Rect region;
+  cv::Mat binary;
+  for (const cv::Mat& m : soft_masks) {
+    cv::threshold(m, binary, cut, 255, cv::THRESH_BINARY);
+    region |= cv::boundingRect(binary);
+  }
+  if (region.empty()) return region;
+  const int g = std::max(0, config.grow_px) + std::max(1, config.crease_reach_px) + 1;
+  return region + cv::Size(2 * g, 2 * g) - cv::Point(g, g);
 }
 
 }  // namespace instamap::semantics

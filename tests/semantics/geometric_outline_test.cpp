@@ -61,6 +61,11 @@ TEST(GeometricOutline, SameSurfaceRule) {
   // A cup on a table: from its front face down onto the table, which comes towards the camera: concave.
   const cv::Vec3f table = cv::normalize(cv::Vec3f(0, -1, -0.3f));
   EXPECT_FALSE(sameSurface(on_face, face, {0, 0.002f, 0.995f}, table, 0.01f, 0.9f, true)) << "concave stops";
+  // A convex bend passes only as an edge: not when the far point drops off the near one's tangent plane.
+  const cv::Vec3f turned = cv::normalize(cv::Vec3f(0.8f, 0, -0.6f));
+  EXPECT_FALSE(isCrease(x, front, {0.001f, 0, 1.0f}, turned, 0.9f, true, 0.01f));
+  EXPECT_TRUE(isCrease(x, front, {0.001f, 0, 1.05f}, turned, 0.9f, true, 0.01f));
+  EXPECT_TRUE(isCrease(x, front, {0.001f, 0, 1.0f}, turned, 0.9f, false, 0.01f));
 }
 
 TEST(GeometricOutline, ABleedingMaskIsCutAtTheSilhouetteAndTheCrease) {
@@ -181,10 +186,18 @@ TEST(GeometricOutline, SurfaceGeometryTakesSurfelsOnTheSurfaceAndTheFrameElsewhe
   index.index.at<int>(0, 1) = 1;
   const cv::Mat frame_x(1, 3, CV_32FC3, cv::Scalar(0, 0, 1.0f));
   const cv::Mat frame_n = filled({3, 1}, cv::normalize(cv::Vec3f(0, -0.1f, -1)));
-  const auto [x, n] = surfaceGeometry(map, index, instamap::Pose::Identity(), frame_x, frame_n, 0.01f);
+  SurfaceImage surface;
+  surfaceGeometry(map, index, instamap::Pose::Identity(), frame_x, frame_n, 0.01f, cv::Rect(0, 0, 3, 1), surface);
+  const cv::Mat& x = surface.vertex;
+  const cv::Mat& n = surface.normal;
   EXPECT_FLOAT_EQ(x.at<cv::Vec3f>(0, 0)[2], 1.002f) << "the surfel";
   EXPECT_FLOAT_EQ(n.at<cv::Vec3f>(0, 0)[2], -1.0f) << "facing the camera";
   EXPECT_FLOAT_EQ(x.at<cv::Vec3f>(0, 1)[2], 1.0f) << "a surfel behind the measured surface is not it";
   EXPECT_FLOAT_EQ(n.at<cv::Vec3f>(0, 1)[1], frame_n.at<cv::Vec3f>(0, 1)[1]);
   EXPECT_FLOAT_EQ(x.at<cv::Vec3f>(0, 2)[2], 1.0f) << "no surfel: the frame";
+  // Next frame, another region: outside it, nothing is valid any more.
+  surfaceGeometry(map, index, instamap::Pose::Identity(), frame_x, frame_n, 0.01f, cv::Rect(2, 0, 1, 1), surface);
+  EXPECT_EQ(surface.vertex.at<cv::Vec3f>(0, 0)[2], 0.0f);
+  EXPECT_EQ(surface.vertex.at<cv::Vec3f>(0, 1)[2], 0.0f);
+  EXPECT_FLOAT_EQ(surface.vertex.at<cv::Vec3f>(0, 2)[2], 1.0f);
 }

@@ -77,6 +77,7 @@ private:
   semantics::InstanceFusion instance_fusion_;
   semantics::BoundaryRefiner refiner_;
   semantics::InstanceTable instances_;
+  semantics::SurfaceImage surface_;  // the surface mask outlines follow (reused between frames)
   bool semantic_ = false;
   int frame_ = 0;
   Pose pose_ = Pose::Identity();

@@ -23,7 +23,9 @@
 ///     least the core's mean probability.
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <utility>
+#include <vector>
 
 #include <opencv2/core.hpp>
 
@@ -46,12 +48,15 @@ struct GeometricOutlineConfig {
 };
 
 /// Whether the surface bends by more than `cos_crease` between two valid
-/// points (a convex bend, normals diverging along x1 -> x2, passes when
-/// `convex_passes`).
+/// points. A convex bend (normals diverging along x1 -> x2, as over a box's
+/// edge) passes when `convex_passes` and x2 lies less than `convex_drop` off
+/// x1's tangent plane: an edge, not the drop behind a silhouette.
 inline bool isCrease(const cv::Vec3f& x1, const cv::Vec3f& n1, const cv::Vec3f& x2, const cv::Vec3f& n2,
-                     float cos_crease, bool convex_passes) {
+                     float cos_crease, bool convex_passes, float convex_drop = std::numeric_limits<float>::infinity()) {
   if (n1.dot(n2) > cos_crease) return false;
-  return !(convex_passes && (x2 - x1).dot(n2 - n1) > 0.0f);
+  if (!convex_passes) return true;
+  const cv::Vec3f d = x2 - x1;
+  return !(d.dot(n2 - n1) > 0.0f && std::abs(d.dot(n1)) < convex_drop);
 }
 
 /// Whether two neighbouring points (camera frame, z <= 0 = invalid) with
@@ -80,16 +85,28 @@ inline bool sameSurface(const cv::Vec3f& x1, const cv::Vec3f& n1, const cv::Vec3
 cv::Mat geometricOutline(const cv::Mat& soft_mask, double mask_threshold, const cv::Mat& vertex,
                          const cv::Mat& normal, const GeometricOutlineConfig& config);
 
-/// The surface the outline follows, in the camera frame at `camera_to_world`:
-/// at pixels of the point index map, its surfel's position and normal
-/// (fused over many frames, so far less noisy than one depth image); at the
-/// others, and where the surfel's depth differs from the frame's by more than
-/// `occlusion_margin` (metres at 1 m, times z^2 beyond: a surfel behind the
-/// surface seen through a gap of the index map), the frame's own
-/// `frame_vertex` / `frame_normal`. Normals face the camera. Returns
-/// {vertex, normal}, CV_32FC3.
-std::pair<cv::Mat, cv::Mat> surfaceGeometry(const map::SurfelMap& map, const map::RenderedModel& index_map,
-                                            const Pose& camera_to_world, const cv::Mat& frame_vertex,
-                                            const cv::Mat& frame_normal, float occlusion_margin);
+/// The surface the outline follows, in the camera frame, within `region`
+/// of the image; everywhere else it is invalid (z = 0). Reused from frame to
+/// frame, so that only the region is written.
+struct SurfaceImage {
+  cv::Mat vertex;  ///< CV_32FC3
+  cv::Mat normal;  ///< CV_32FC3, facing the camera
+  cv::Rect region;
+};
+
+/// Fills `surface` inside `region` at `camera_to_world`: at pixels of the
+/// point index map, its surfel's position and normal (fused over many frames,
+/// so far less noisy than one depth image); at the others, and where the
+/// surfel's depth differs from the frame's by more than `occlusion_margin`
+/// (metres at 1 m, times z^2 beyond: a surfel behind the surface seen through
+/// a gap of the index map), the frame's own `frame_vertex` / `frame_normal`.
+void surfaceGeometry(const map::SurfelMap& map, const map::RenderedModel& index_map, const Pose& camera_to_world,
+                     const cv::Mat& frame_vertex, const cv::Mat& frame_normal, float occlusion_margin,
+                     const cv::Rect& region, SurfaceImage& surface);
+
+/// The part of the image that outlining these soft masks reads: their binary
+/// masks' boxes, widened by what growth and the crease test reach.
+cv::Rect outlineRegion(const std::vector<cv::Mat>& soft_masks, double mask_threshold,
+                       const GeometricOutlineConfig& config);
 
 }  // namespace instamap::semantics
