@@ -12,8 +12,8 @@
 #             the default) | paper (averaged over every observing frame)
 # and the orbit with `paper` (the paper's association, p_o and refinement)
 # and `default`. Every run uses THREADS OpenMP threads, JOBS runs at a time;
-# then the arc's default is mapped once more alone with 2 threads for the
-# semantic step's time. Each run is followed by `eval iou` (per object: IoU,
+# then the arc's and the orbit's defaults are mapped once more alone with 2
+# threads for the semantic step's time. Each run is followed by `eval iou` (per object: IoU,
 # precision, recall, instances, area) and `eval recon`. Prints the Markdown
 # tables and writes build/bench-inst/table.md.
 # Usage: scripts/bench-instances.sh [THREADS] [JOBS]   (default 1 2)
@@ -58,6 +58,7 @@ export out bin threads
 # The orbit runs first: they are the longest.
 printf '%s\n' orbit:paper orbit:default "${runs[@]:0:18}" | xargs -P "$jobs" -I{} bash -c 'map_one "$@"' _ {}
 map_one arc:default 2 arc-default-2threads
+map_one orbit:default 2 orbit-default-2threads
 /usr/bin/python3 - "$out" "${runs[@]}" <<'PY' | tee "$out/table.md"
 import json, sys
 out, runs = sys.argv[1], [r.split(":") for r in sys.argv[2:]]
@@ -84,6 +85,7 @@ print("|---|---|---|---|---|---|---|---|---|---|---|")
 for seq, v in runs:
     row(seq, v, f"{seq}-{v}")
 row("arc", "outline-new, 2 threads alone", "arc-default-2threads")
+row("orbit", "default, 2 threads alone", "orbit-default-2threads")
 for seq, v in [("arc", "outline-new"), ("arc-bleed", "outline-new"), ("arc-coarse", "outline-new"), ("orbit", "default")]:
     print()
     print(f"Per object, {seq}, default:")
