@@ -76,7 +76,7 @@ int main(int argc, char** argv) {
     semantics::GeometricOutlineConfig outline = config.semantics.association.outline;
     outline.enabled = true;
     const double threshold = config.semantics.association.mask_threshold;
-    const double cut = std::floor(255.0 * threshold);
+    const double cut = semantics::maskByteCut(threshold);
     std::map<int, Counts> raw, refined;
     double outline_ms = 0.0;
     int outlines = 0;

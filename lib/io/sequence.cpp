@@ -66,7 +66,6 @@ FrameInfo makeInfo(const fs::path& dir, const ListEntry& rgb, const std::string&
   return f;
 }
 
-
 }  // namespace
 
 Sequence Sequence::open(const fs::path& dir_in, const SequenceOptions& options) {

@@ -10,7 +10,7 @@ namespace instamap::semantics {
 cv::Mat geometricOutline(const cv::Mat& soft, double mask_threshold, const cv::Mat& vertex, const cv::Mat& normal,
                          const GeometricOutlineConfig& config) {
   if (!config.enabled) return soft;
-  const double cut = std::floor(255.0 * mask_threshold);  // bytes above it are in the mask
+  const double cut = maskByteCut(mask_threshold);
   cv::Mat mask;
   cv::threshold(soft, mask, cut, 255, cv::THRESH_BINARY);
   const cv::Rect tight = cv::boundingRect(mask);
@@ -27,7 +27,11 @@ cv::Mat geometricOutline(const cv::Mat& soft, double mask_threshold, const cv::M
   cv::Mat core;
   const int e = std::max(0, config.core_erosion_px);
   cv::erode(mask(box), core, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * e + 1, 2 * e + 1)));
-  if (cv::countNonZero(core) == 0) core = mask(box).clone();
+  int core_pixels = cv::countNonZero(core);
+  if (core_pixels == 0) {
+    core = mask(box).clone();
+    core_pixels = cv::countNonZero(core);
+  }
   const auto step = static_cast<float>(config.depth_step);
   const auto cos_crease = static_cast<float>(std::cos(config.crease_deg * 3.14159265358979323846 / 180.0));
   cv::Mat reached = cv::Mat::zeros(box.size(), CV_8UC1);
@@ -44,7 +48,7 @@ cv::Mat geometricOutline(const cv::Mat& soft, double mask_threshold, const cv::M
   // Distance to the core: outside it, every step must lead away from it.
   cv::Mat from_core;
   cv::distanceTransform(~core, from_core, cv::DIST_L2, cv::DIST_MASK_5);
-  const auto fill = static_cast<std::uint8_t>(std::lround(core_sum / std::max(1, cv::countNonZero(core))));
+  const auto fill = static_cast<std::uint8_t>(std::lround(core_sum / core_pixels));
   const cv::Point dirs[4] = {{1, 0}, {-1, 0}, {0, 1}, {0, -1}};
   const cv::Rect local(0, 0, box.width, box.height);
   const cv::Rect image(0, 0, soft.cols, soft.rows);
@@ -58,7 +62,7 @@ cv::Mat geometricOutline(const cv::Mat& soft, double mask_threshold, const cv::M
     cv::Point best = p + box.tl();
     for (int k = 1; k <= reach; ++k) {
       const cv::Point q = p + box.tl() + k * d;
-      if (!image.contains(q) || !(vertex.at<cv::Vec3f>(q)[2] > 0.0f) || std::isnan(normal.at<cv::Vec3f>(q)[0])) break;
+      if (!image.contains(q) || !validPoint(vertex.at<cv::Vec3f>(q), normal.at<cv::Vec3f>(q))) break;
       best = q;
     }
     return best;
@@ -67,21 +71,21 @@ cv::Mat geometricOutline(const cv::Mat& soft, double mask_threshold, const cv::M
     const cv::Point p = queue[q];
     const cv::Vec3f& x = vertex.at<cv::Vec3f>(p + box.tl());
     const cv::Vec3f& n = normal.at<cv::Vec3f>(p + box.tl());
+    if (!validPoint(x, n)) continue;  // a seed without a normal: no step from it can be judged
     for (const cv::Point& d : dirs) {
       const cv::Point r = p + d;
       if (!local.contains(r) || !allowed.at<std::uint8_t>(r) || reached.at<std::uint8_t>(r)) continue;
       if (!(from_core.at<float>(r) > from_core.at<float>(p))) continue;  // outwards only
-      if (!sameSurface(x, n, vertex.at<cv::Vec3f>(r + box.tl()), normal.at<cv::Vec3f>(r + box.tl()), step, -2.0f,
-                       true)) {
-        continue;  // a depth jump (or an invalid point)
-      }
+      const cv::Point b = r + box.tl();
+      const cv::Vec3f& xb = vertex.at<cv::Vec3f>(b);
+      const cv::Vec3f& nb = normal.at<cv::Vec3f>(b);
+      if (!validPoint(xb, nb) || !depthContinuous(x, n, xb, nb, step)) continue;
       // The crease test looks back along the step's direction: the new point
       // against the one up to `reach` pixels behind it, so a smoothed crease
       // stops growth where its turn adds up, and a sharp one right at it.
-      const cv::Point a = furthestValid(p, -d), b = r + box.tl();
-      const float zb = vertex.at<cv::Vec3f>(b)[2];
-      if (isCrease(vertex.at<cv::Vec3f>(a), normal.at<cv::Vec3f>(a), vertex.at<cv::Vec3f>(b), normal.at<cv::Vec3f>(b),
-                   cos_crease, convexPasses(r), step * std::max(1.0f, zb * zb))) {
+      const cv::Point a = furthestValid(p, -d);
+      if (isCrease(vertex.at<cv::Vec3f>(a), normal.at<cv::Vec3f>(a), xb, nb, cos_crease, convexPasses(r),
+                   depthWindow(step, xb[2]))) {
         continue;
       }
       reached.at<std::uint8_t>(r) = 255;
@@ -100,7 +104,7 @@ cv::Mat geometricOutline(const cv::Mat& soft, double mask_threshold, const cv::M
       if (!a[u]) continue;
       if (in[u]) {
         o[u] = std::max(o[u], fill);
-      } else if (!m[u] || (x[u][2] > 0.0f && !std::isnan(n[u][0]))) {
+      } else if (!m[u] || validPoint(x[u], n[u])) {
         o[u] = 0;  // beyond the outline (a mask pixel without geometry keeps its detection)
       }
     }
@@ -137,7 +141,7 @@ void surfaceGeometry(const map::SurfelMap& map, const map::RenderedModel& index_
       // (each surfel owns one pixel); where the frame measured something
       // else, the frame's point is the surface.
       const float z = x[u][2];
-      if (!(z > 0.0f) || std::abs(p.z() - z) > occlusion_margin * std::max(1.0f, z * z)) continue;
+      if (!(z > 0.0f) || std::abs(p.z() - z) > depthWindow(occlusion_margin, z)) continue;
       Eigen::Vector3f m = R * map.normal[i];
       if (m.dot(p) > 0.0f) m = -m;
       x[u] = {p.x(), p.y(), p.z()};
@@ -148,7 +152,7 @@ void surfaceGeometry(const map::SurfelMap& map, const map::RenderedModel& index_
 
 cv::Rect outlineRegion(const std::vector<cv::Mat>& soft_masks, double mask_threshold,
                        const GeometricOutlineConfig& config) {
-  const double cut = std::floor(255.0 * mask_threshold);
+  const double cut = maskByteCut(mask_threshold);
   cv::Rect region;
   cv::Mat binary;
   for (const cv::Mat& m : soft_masks) {

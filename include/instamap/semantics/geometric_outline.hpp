@@ -32,6 +32,7 @@
 #include "instamap/core/pose.hpp"
 #include "instamap/map/splat_renderer.hpp"
 #include "instamap/map/surfel_map.hpp"
+#include "instamap/semantics/soft_mask.hpp"
 
 namespace instamap::semantics {
 
@@ -47,6 +48,21 @@ struct GeometricOutlineConfig {
   int core_erosion_px = 3;       ///< the seed: the mask eroded by this much (the mask itself if that is empty)
 };
 
+/// The largest step off a tangent plane that still counts as one surface:
+/// `depth_step` metres at 1 m, growing with z^2 beyond (depth noise).
+inline float depthWindow(float depth_step, float z) { return depth_step * std::max(1.0f, z * z); }
+
+/// Whether two valid neighbouring points are on one side of a depth edge:
+/// neither lies further than the window off the other's tangent plane. That
+/// is small along any surface, even one seen at a grazing angle, and large
+/// into what lies behind a silhouette for the point that faces the camera.
+inline bool depthContinuous(const cv::Vec3f& x1, const cv::Vec3f& n1, const cv::Vec3f& x2, const cv::Vec3f& n2,
+                            float depth_step) {
+  const cv::Vec3f d = x2 - x1;
+  const float off = std::max(std::abs(d.dot(n1)), std::abs(d.dot(n2)));
+  return off < depthWindow(depth_step, 0.5f * (x1[2] + x2[2]));
+}
+
 /// Whether the surface bends by more than `cos_crease` between two valid
 /// points. A convex bend (normals diverging along x1 -> x2, as over a box's
 /// edge) passes when `convex_passes` and x2 lies less than `convex_drop` off
@@ -59,6 +75,9 @@ inline bool isCrease(const cv::Vec3f& x1, const cv::Vec3f& n1, const cv::Vec3f& 
   return !(d.dot(n2 - n1) > 0.0f && std::abs(d.dot(n1)) < convex_drop);
 }
 
+/// Whether a point (camera frame, z <= 0 = invalid) and its normal (NaN = invalid) are measured.
+inline bool validPoint(const cv::Vec3f& x, const cv::Vec3f& n) { return x[2] > 0.0f && !std::isnan(n[0]); }
+
 /// Whether two neighbouring points (camera frame, z <= 0 = invalid) with
 /// normals facing the camera (NaN = invalid) lie on one continuous surface:
 /// neither lies further than the window off the other's tangent plane, and
@@ -66,15 +85,8 @@ inline bool isCrease(const cv::Vec3f& x1, const cv::Vec3f& n1, const cv::Vec3f& 
 /// convex bend passes when `convex_passes`).
 inline bool sameSurface(const cv::Vec3f& x1, const cv::Vec3f& n1, const cv::Vec3f& x2, const cv::Vec3f& n2,
                         float depth_step, float cos_crease, bool convex_passes) {
-  if (!(x1[2] > 0.0f) || !(x2[2] > 0.0f) || std::isnan(n1[0]) || std::isnan(n2[0])) return false;
-  // The step off each point's tangent plane: small along any surface, even
-  // one seen at a grazing angle; large into what lies behind a silhouette
-  // for the point that faces the camera.
-  const float zm = 0.5f * (x1[2] + x2[2]);
-  const cv::Vec3f d = x2 - x1;
-  const float off = std::max(std::abs(d.dot(n1)), std::abs(d.dot(n2)));
-  if (!(off < depth_step * std::max(1.0f, zm * zm))) return false;
-  return !isCrease(x1, n1, x2, n2, cos_crease, convex_passes);
+  if (!validPoint(x1, n1) || !validPoint(x2, n2)) return false;
+  return depthContinuous(x1, n1, x2, n2, depth_step) && !isCrease(x1, n1, x2, n2, cos_crease, convex_passes);
 }
 
 /// The soft mask (CV_8UC1, round(255 p)) with its outline moved to the

@@ -15,6 +15,7 @@
 #include "instamap/semantics/instance_extent.hpp"
 #include "instamap/semantics/instance_table.hpp"
 #include "instamap/semantics/segmenter.hpp"
+#include "instamap/semantics/soft_mask.hpp"
 
 namespace instamap::semantics {
 
@@ -44,15 +45,6 @@ struct InstanceFusionResult {
   int created = 0, matched = 0;
   std::vector<std::pair<int, int>> merges;  ///< (from, into): instances found to be one object
 };
-
-/// The largest soft-mask byte (round(255 p)) that is not above the
-/// probability threshold: bytes > this value are in the binary mask.
-inline double maskByteCut(double threshold) { return std::floor(255.0 * threshold); }
-
-/// Whether a soft-mask byte exceeds the probability threshold.
-inline bool maskByteAbove(std::uint8_t value, double threshold) {
-  return static_cast<double>(value) > maskByteCut(threshold);
-}
 
 /// The instance-label map that association compares masks with: each pixel of
 /// a point index map labelled with its surfel's instance (0 for background).
