@@ -16,6 +16,8 @@ add_library(instamap
   eval/trajectory_plot.cpp
   eval/segmentation_iou.cpp
   eval/reconstruction_error.cpp
+  eval/eval_json.cpp
+  eval/trajectory_files.cpp
   synth/scene.cpp
   synth/camera_path.cpp
   synth/sensor_noise.cpp
@@ -34,6 +36,8 @@ add_library(instamap
   pipeline/config.cpp
   pipeline/mapper.cpp
   pipeline/weight_labelling.cpp
+  pipeline/run_report.cpp
+  pipeline/run_output.cpp
   io/surfel_ply.cpp
   io/ycb_video.cpp
   semantics/segmenter.cpp
@@ -58,5 +62,7 @@ target_link_libraries(instamap
           PkgConfig::MATIO ZLIB::ZLIB)
 # GCC 12 reports false -Warray-bounds in Eigen's SSE loads of 3-vectors inside
 # PCL's ICP templates (Umeyama); only this file instantiates them.
+# The shipped weight model's fallback location (uninstalled builds).
+set_source_files_properties(tracking/rgb_weight.cpp PROPERTIES COMPILE_DEFINITIONS INSTAMAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 set_source_files_properties(eval/reconstruction_error.cpp PROPERTIES COMPILE_OPTIONS "-Wno-array-bounds")
 set_target_properties(instamap PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})

@@ -4,6 +4,8 @@
 #include "args.hpp"
 #include "commands.hpp"
 #include "instamap/core/error.hpp"
+#include "instamap/eval/eval_json.hpp"
+#include "instamap/eval/trajectory_files.hpp"
 #include "instamap/eval/trajectory_metrics.hpp"
 #include "instamap/eval/reconstruction_error.hpp"
 #include "instamap/eval/segmentation_iou.hpp"
@@ -22,12 +24,6 @@ void checkOutputs(const std::vector<std::string>& outputs, const std::vector<std
     if (!i.empty()) in.emplace_back(i);
   for (const auto& o : outputs)
     if (!o.empty()) io::checkOutputFile(o, in);
-}
-
-Trajectory readNonEmpty(const std::string& file) {
-  Trajectory t = io::readTrajectory(file);
-  if (t.empty()) throw InputError(std::filesystem::path(file), "trajectory has no poses");
-  return t;
 }
 
 int evalAte(const ArgList& argv) {
@@ -49,31 +45,11 @@ int evalAte(const ArgList& argv) {
   o.offset = offset;
   o.scale = scale;
   checkOutputs({json_out, plot}, {gt, est});
-  const Trajectory g = readNonEmpty(gt), e = readNonEmpty(est);
-  eval::AteResult r;
-  try {
-    r = eval::computeAte(g, e, o);
-  } catch (const std::invalid_argument& ex) {
-    throw InputError(est + ": " + ex.what() + " (ground truth " + gt + ")");
-  }
+  const Trajectory g = eval::readNonEmptyTrajectory(gt), e = eval::readNonEmptyTrajectory(est);
+  const eval::AteResult r = eval::ateOfTrajectories(g, e, o, gt, est);
   std::printf("ATE RMSE: %.6f m (%zu pairs)\n  mean %.6f  median %.6f  max %.6f  min %.6f\n", r.rmse, r.pairs, r.mean,
               r.median, r.max, r.min);
-  if (!json_out.empty()) {
-    json::Value j;
-    j.set("ground_truth", gt);
-    j.set("estimate", est);
-    j.set("pairs", r.pairs);
-    j.set("rmse_m", r.rmse);
-    j.set("mean_m", r.mean);
-    j.set("median_m", r.median);
-    j.set("max_m", r.max);
-    j.set("min_m", r.min);
-    json::Array T;
-    for (int i = 0; i < 4; ++i)
-      for (int k = 0; k < 4; ++k) T.emplace_back(r.alignment.matrix()(i, k));
-    j.set("alignment_row_major", T);
-    json::writeFile(json_out, j);
-  }
+  if (!json_out.empty()) json::writeFile(json_out, eval::ateToJson(r, gt, est));
   if (!plot.empty()) eval::plotAte(r, plot, std::filesystem::path(est).filename().string());
   return 0;
 }
@@ -104,32 +80,13 @@ int evalRpe(const ArgList& argv) {
   o.offset = offset;
   o.scale = scale;
   checkOutputs({json_out}, {gt, est});
-  const Trajectory g = readNonEmpty(gt), e = readNonEmpty(est);
-  eval::RpeResult r;
-  try {
-    r = eval::computeRpe(g, e, o);
-  } catch (const std::invalid_argument& ex) {
-    throw InputError(est + ": " + ex.what() + " (ground truth " + gt + ")");
-  }
+  const Trajectory g = eval::readNonEmptyTrajectory(gt), e = eval::readNonEmptyTrajectory(est);
+  const eval::RpeResult r = eval::rpeOfTrajectories(g, e, o, gt, est);
   std::printf("RPE translation RMSE: %.6f m, rotation RMSE: %.6f deg (%zu pairs, delta %g %s)\n", r.trans_rmse,
               r.rot_rmse_deg, r.pairs, delta, unit.c_str());
   std::printf("  translation mean %.6f median %.6f max %.6f m\n  rotation mean %.6f median %.6f max %.6f deg\n",
               r.trans_mean, r.trans_median, r.trans_max, r.rot_mean_deg, r.rot_median_deg, r.rot_max_deg);
-  if (!json_out.empty()) {
-    json::Value j;
-    j.set("pairs", r.pairs);
-    j.set("delta", delta);
-    j.set("delta_unit", unit);
-    j.set("trans_rmse_m", r.trans_rmse);
-    j.set("trans_mean_m", r.trans_mean);
-    j.set("trans_median_m", r.trans_median);
-    j.set("trans_max_m", r.trans_max);
-    j.set("rot_rmse_deg", r.rot_rmse_deg);
-    j.set("rot_mean_deg", r.rot_mean_deg);
-    j.set("rot_median_deg", r.rot_median_deg);
-    j.set("rot_max_deg", r.rot_max_deg);
-    json::writeFile(json_out, j);
-  }
+  if (!json_out.empty()) json::writeFile(json_out, eval::rpeToJson(r, o));
   return 0;
 }
 
@@ -161,30 +118,7 @@ int evalIou(const ArgList& argv) {
     std::printf("  %-6d %-12s %-8d %-7d %-13.3f %-7.3f %-10.3f %-7.3f %d\n", ob.gt_id, ob.gt_class.c_str(), ob.map_id,
                 ob.frames, ob.single_frame, ob.map, ob.map_precision, ob.map_recall, ob.map_instances);
   }
-  if (!json_out.empty()) {
-    json::Value j;
-    j.set("single_frame_iou", r.single_frame);
-    j.set("map_iou", r.map);
-    j.set("pairs", r.pairs);
-    j.set("frames", r.frames);
-    json::Array objs;
-    for (const auto& ob : r.objects) {
-      json::Value e;
-      e.set("gt_id", ob.gt_id);
-      e.set("class", ob.gt_class);
-      e.set("map_id", ob.map_id);
-      e.set("frames", ob.frames);
-      e.set("single_frame_iou", ob.single_frame);
-      e.set("map_iou", ob.map);
-      e.set("map_precision", ob.map_precision);
-      e.set("map_recall", ob.map_recall);
-      e.set("map_instances", ob.map_instances);
-      e.set("area_fraction", ob.area_fraction);
-      objs.push_back(e);
-    }
-    j.set("objects", objs);
-    json::writeFile(json_out, j);
-  }
+  if (!json_out.empty()) json::writeFile(json_out, eval::iouToJson(r));
   return 0;
 }
 
@@ -219,26 +153,7 @@ int evalRecon(const ArgList& argv) {
   }
   std::printf("mean reconstruction error: %.2f mm (%zu objects, %zu without a model nearby)\n", r.mean_mm,
               r.objects.size(), r.unmatched.size());
-  if (!json_out.empty()) {
-    json::Value j;
-    j.set("mean_mm", r.mean_mm);
-    json::Array objs;
-    for (const auto& ob : r.objects) {
-      json::Value e;
-      e.set("id", ob.id);
-      e.set("class", ob.class_name);
-      e.set("model", ob.model);
-      e.set("points", ob.points);
-      e.set("aligned_mm", ob.mean_before_icp_mm);
-      e.set("mean_mm", ob.mean_mm);
-      objs.push_back(e);
-    }
-    j.set("objects", objs);
-    json::Array un;
-    for (int id : r.unmatched) un.emplace_back(id);
-    j.set("unmatched", un);
-    json::writeFile(json_out, j);
-  }
+  if (!json_out.empty()) json::writeFile(json_out, eval::reconToJson(r));
   if (r.objects.empty()) {
     throw InputError(std::filesystem::path(run), "no object matched a model of " + models + " (" +
                                                      std::to_string(r.unmatched.size()) +

@@ -20,10 +20,11 @@
 #include "instamap/io/surfel_ply.hpp"
 #include "instamap/io/trajectory_io.hpp"
 #include "instamap/pipeline/mapper.hpp"
+#include "instamap/pipeline/run_output.hpp"
+#include "instamap/pipeline/run_report.hpp"
 #include "instamap/semantics/instance_export.hpp"
 #include "instamap/semantics/segmenter.hpp"
 #include "instamap/synth/detector_sim.hpp"
-#include "run_report.hpp"
 
 namespace instamap::cli {
 namespace {
@@ -39,19 +40,11 @@ void checkPredictionsFolder(const std::filesystem::path& dir) {
 }
 
 std::unique_ptr<tracking::RgbWeightProvider> makeWeightProvider(const std::string& spec, double default_w) {
-  if (spec.empty()) return std::make_unique<tracking::ConstantRgbWeight>(default_w);
-  if (spec == "predictions") return std::make_unique<tracking::PredictedRgbWeight>(default_w, default_w);
-  if (spec == "learned" || spec.rfind("learned:", 0) == 0) {
-    if (spec == "learned:") throw UsageError("--rgb-weight learned: needs a model file name (learned:FILE), or use 'learned'");
-    const std::filesystem::path file = spec == "learned" ? defaultWeightModel() : std::filesystem::path(spec.substr(8));
-    return std::make_unique<tracking::LearnedRgbWeight>(tracking::readRgbWeightModel(file), file.string());
+  try {
+    return tracking::makeRgbWeightProvider(spec, default_w, "--rgb-weight");
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(e.what());
   }
-  if (spec.rfind("const:", 0) == 0) {
-    const double w = parseNumber("--rgb-weight", spec.substr(6));
-    if (w < 0) throw UsageError("--rgb-weight: the weight must be non-negative");
-    return std::make_unique<tracking::ConstantRgbWeight>(w);
-  }
-  throw UsageError("--rgb-weight: expected const:VALUE, predictions, learned or learned:FILE, got '" + spec + "'");
 }
 
 std::unique_ptr<semantics::InstanceSegmenter> makeSegmenter(const std::string& spec, const io::Sequence& seq,
@@ -76,30 +69,6 @@ std::unique_ptr<semantics::InstanceSegmenter> makeSegmenter(const std::string& s
     return std::make_unique<semantics::PredictionsSegmenter>(pred_dir, strict);
   }
   throw UsageError("--detections: expected predictions, simulated or none, got '" + spec + "'");
-}
-
-void makeDir(const std::filesystem::path& dir) {
-  std::error_code ec;
-  std::filesystem::create_directories(dir, ec);
-  if (ec) throw InputError(dir, "cannot create folder: " + ec.message());
-}
-
-/// instances.json, objects/<id>_<class>.ply and map_instances.ply; the ids written.
-std::vector<int> writeInstanceOutputs(const std::filesystem::path& out, const pipeline::Mapper& mapper) {
-  const auto& m = mapper.map();
-  const auto summaries = semantics::summarizeInstances(m, mapper.instances(), mapper.config().semantics.min_observations);
-  std::vector<int> ids;
-  for (const auto& s : summaries) ids.push_back(s.id);
-  const semantics::OutputInstances shown(ids);
-  json::writeFile(out / "instances.json", semantics::instancesToJson(summaries, mapper.instances().classes()));
-  makeDir(out / "objects");
-  for (const auto& s : summaries) {
-    io::writeSurfelPly(out / "objects" / semantics::objectFileName(s), m,
-                       [&](std::size_t i) { return m.objectInstance(i) == s.id; });
-  }
-  io::writeSurfelPly(out / "map_instances.ply", m, {},
-                     [&](std::size_t i) { return semantics::instanceColour(shown(m.objectInstance(i))); });
-  return ids;
 }
 
 }  // namespace
@@ -187,8 +156,8 @@ int cmdRun(const ArgList& argv) {
   io::TrajectoryWriter traj(out_dir / "trajectory.txt");
   pipeline::Mapper mapper(cfg, seq.camera(), first.rgb.cols, first.rgb.rows, std::move(weight));
   if (segmenter) mapper.enableSemantics();
-  std::vector<std::pair<std::string, Pose>> poses;  // per processed frame, for the reprojected masks
-  RunReport report;
+  std::vector<pipeline::RunFrame> done;  // per processed frame, for the reprojected masks
+  pipeline::RunReport report;
   std::signal(SIGINT, onSignal);
   std::signal(SIGTERM, onSignal);
   const bool progress = !quiet && isatty(STDERR_FILENO);
@@ -216,7 +185,7 @@ int cmdRun(const ArgList& argv) {
       }
     }
     const pipeline::FrameResult r = mapper.process(f->rgb, f->depth, pw, det ? &*det : nullptr);
-    poses.emplace_back(f->info.stem, r.pose);
+    done.push_back({f->info.stem, f->info.timestamp, f->info.stamp_text, r.pose});
     if (!isValidPose(r.pose, 1e-6)) throw InputError(f->info.rgb, "tracking produced an invalid pose");
     traj.write(f->info.timestamp, r.pose, f->info.stamp_text);
     report.add(r);
@@ -231,34 +200,22 @@ int cmdRun(const ArgList& argv) {
   const bool interrupted = g_stop != 0;
   std::signal(SIGINT, SIG_DFL);
   std::signal(SIGTERM, SIG_DFL);
-  const std::size_t written = io::writeSurfelPly(out_dir / "map.ply", mapper.map());
-  json::Value rep = report.toJson(mapper, interrupted);
-  rep.set("sequence", seq.dir().string());
-  std::size_t objects = 0;
-  if (segmenter) {
-    const std::vector<int> ids = writeInstanceOutputs(out_dir, mapper);
-    objects = ids.size();
-    if (!no_masks) {
-      makeDir(out_dir / "masks");
-      const semantics::OutputInstances output(ids);
-      for (const auto& [stem, pose] : poses) {
-        const cv::Mat mask = semantics::renderInstanceMask(mapper.renderer(), mapper.map(), pose, mapper.frames(), output);
-        io::writeImage(out_dir / "masks" / (stem + ".png"), mask);
-      }
-    }
-    rep.set("semantics", report.semanticsJson(mapper, segmenter->skippedFrames()));
-  }
-  report.writeFrameTimes(out_dir / "frame_times.csv");
   traj.close();
-  json::writeFile(out_dir / "report.json", rep);  // the last result: its presence means the others are complete
+  pipeline::RunOutputOptions oo;
+  oo.semantic = segmenter != nullptr;
+  oo.masks = !no_masks;
+  oo.skipped_detection_frames = segmenter ? segmenter->skippedFrames() : 0;
+  oo.interrupted = interrupted;
+  oo.sequence = seq.dir().string();
+  const pipeline::RunOutputSummary written = pipeline::writeRunOutputs(out_dir, mapper, report, done, oo);
   folder.finish(interrupted);
   if (!quiet) {
     std::printf("frames %zu (lost %zu), surfels %zu, median track+fuse %.1f ms, %.1f fps overall\n", report.frames(),
-                report.lost(), written, report.medianTrackFuseMs(),
+                report.lost(), written.surfels_written, report.medianTrackFuseMs(),
                 static_cast<double>(report.frames()) / std::max(report.totalSeconds(), 1e-9));
     if (segmenter) {
       std::printf("instances %zu output (%zu created; output needs surfels and %d detections), frames with skipped "
-                  "detections %zu\n", objects, mapper.instances().size(), mapper.config().semantics.min_observations,
+                  "detections %zu\n", written.objects, mapper.instances().size(), mapper.config().semantics.min_observations,
                   segmenter->skippedFrames());
     }
   }

@@ -19,17 +19,6 @@
 
 namespace instamap::cli {
 
-std::filesystem::path defaultWeightModel() {
-  // Installed: <prefix>/share/instamap/models; build tree: the source's models/.
-  std::error_code ec;
-  const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
-  if (!ec) {
-    const auto installed = exe.parent_path().parent_path() / "share" / "instamap" / "models" / "rgb_weight.json";
-    if (std::filesystem::exists(installed)) return installed;
-  }
-  return std::filesystem::path(INSTAMAP_SOURCE_DIR) / "models" / "rgb_weight.json";
-}
-
 int cmdTrainWeight(const ArgList& argv) {
   std::vector<std::string> sequences;
   std::string out, gt_name = "groundtruth.txt", labels_csv;

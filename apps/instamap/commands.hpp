@@ -9,9 +9,6 @@ namespace instamap::cli {
 
 using ArgList = std::vector<std::string>;
 
-/// The shipped learned-weight model: installed share/instamap/models, else the source tree's.
-std::filesystem::path defaultWeightModel();
-
 int cmdSynth(const ArgList& args);
 int cmdEval(const ArgList& args);
 int cmdDemo(const ArgList& args);

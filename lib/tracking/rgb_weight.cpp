@@ -1,9 +1,13 @@
 #include "instamap/tracking/rgb_weight.hpp"
 
 #include <cmath>
+#include <stdexcept>
+
+#include <dlfcn.h>
 #include <sstream>
 
 #include "instamap/core/error.hpp"
+#include "instamap/io/tum_list.hpp"
 #include "instamap/learn/logistic_regression.hpp"
 
 namespace instamap::tracking {
@@ -108,6 +112,41 @@ std::string LearnedRgbWeight::describe() const {
   std::ostringstream s;
   s << "learned:" << source_ << " (w_max " << model_.w_max << ")";
   return s.str();
+}
+
+std::filesystem::path defaultRgbWeightModel() {
+  // Installed: <prefix>/<libdir>/libinstamap.so and <prefix>/share/instamap/models.
+  Dl_info info{};
+  if (dladdr(reinterpret_cast<void*>(&defaultRgbWeightModel), &info) != 0 && info.dli_fname != nullptr) {
+    std::error_code ec;
+    const auto lib = std::filesystem::canonical(info.dli_fname, ec);
+    if (!ec) {
+      const auto installed = lib.parent_path().parent_path() / "share" / "instamap" / "models" / "rgb_weight.json";
+      if (std::filesystem::exists(installed, ec)) return installed;
+    }
+  }
+  return std::filesystem::path(INSTAMAP_SOURCE_DIR) / "models" / "rgb_weight.json";
+}
+
+std::unique_ptr<RgbWeightProvider> makeRgbWeightProvider(const std::string& spec, double default_w,
+                                                         const std::string& what) {
+  if (spec.empty()) return std::make_unique<ConstantRgbWeight>(default_w);
+  if (spec == "predictions") return std::make_unique<PredictedRgbWeight>(default_w, default_w);
+  if (spec == "learned" || spec.rfind("learned:", 0) == 0) {
+    if (spec == "learned:") {
+      throw std::invalid_argument(what + " learned: needs a model file name (learned:FILE), or use 'learned'");
+    }
+    const std::filesystem::path file = spec == "learned" ? defaultRgbWeightModel() : std::filesystem::path(spec.substr(8));
+    return std::make_unique<LearnedRgbWeight>(readRgbWeightModel(file), file.string());
+  }
+  if (spec.rfind("const:", 0) == 0) {
+    const std::string v = spec.substr(6);
+    double w = 0;
+    if (!io::parseFiniteDouble(v, w)) throw std::invalid_argument(what + ": '" + v + "' is not a finite number");
+    if (w < 0) throw std::invalid_argument(what + ": the weight must be non-negative");
+    return std::make_unique<ConstantRgbWeight>(w);
+  }
+  throw std::invalid_argument(what + ": expected const:VALUE, predictions, learned or learned:FILE, got '" + spec + "'");
 }
 
 }  // namespace instamap::tracking

@@ -86,4 +86,16 @@ private:
   double last_p_ = 0.0;
 };
 
+/// The shipped learned-weight model: <prefix>/share/instamap/models/rgb_weight.json
+/// next to the installed library, else the source tree's models/rgb_weight.json.
+std::filesystem::path defaultRgbWeightModel();
+
+/// A provider from its textual spec, as `instamap run --rgb-weight` and the
+/// Python API take it: "" or "const:W" (W >= 0; "" = default_w),
+/// "predictions" (the frame's predicted weight times default_w), "learned"
+/// (the shipped model) or "learned:FILE". A malformed spec throws
+/// std::invalid_argument "<what>: ..."; an unreadable model InputError.
+std::unique_ptr<RgbWeightProvider> makeRgbWeightProvider(const std::string& spec, double default_w,
+                                                         const std::string& what = "--rgb-weight");
+
 }  // namespace instamap::tracking

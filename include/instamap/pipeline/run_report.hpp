@@ -1,5 +1,6 @@
 #pragma once
-// Collects per-frame results of a run and writes report.json.
+/// Collects per-frame results of a run: report.json and frame_times.csv
+/// (shared by `instamap run` and the Python API, so both write the same).
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -7,19 +8,19 @@
 #include "instamap/pipeline/mapper.hpp"
 #include "instamap/util/json.hpp"
 
-namespace instamap::cli {
+namespace instamap::pipeline {
 
 class RunReport {
 public:
-  void add(const pipeline::FrameResult& r);
+  void add(const FrameResult& r);
   /// Time spent reading or computing the frame's detections (ms).
   void addDetectionInput(double ms) { detection_input_ms_.push_back(ms); }
   /// The semantic part of report.json: instances, detections, refinement,
   /// semantics time and the memory of class probabilities.
-  json::Value semanticsJson(const pipeline::Mapper& mapper, std::size_t skipped_frames) const;
+  json::Value semanticsJson(const Mapper& mapper, std::size_t skipped_frames) const;
   /// Median and 95th percentile of a stage (ms) over frames [first, last).
   static json::Value stats(std::vector<double> v);
-  json::Value toJson(const pipeline::Mapper& mapper, bool interrupted) const;
+  json::Value toJson(const Mapper& mapper, bool interrupted) const;
   std::size_t frames() const { return times_.size(); }
   std::size_t lost() const { return lost_.size(); }
   double medianTrackFuseMs() const;
@@ -28,7 +29,7 @@ public:
   void writeFrameTimes(const std::filesystem::path& csv) const;
 
 private:
-  std::vector<pipeline::StageTimes> times_;
+  std::vector<StageTimes> times_;
   std::vector<double> w_rgb_;
   std::vector<std::pair<int, std::string>> lost_;
   std::size_t fallback_predictions_ = 0;
@@ -39,4 +40,4 @@ private:
 /// Peak resident set size of this process in bytes.
 long peakRssBytes();
 
-}  // namespace instamap::cli
+}  // namespace instamap::pipeline

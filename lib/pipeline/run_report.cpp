@@ -1,4 +1,4 @@
-#include "run_report.hpp"
+#include "instamap/pipeline/run_report.hpp"
 
 #include <algorithm>
 #include <fstream>
@@ -9,7 +9,7 @@
 #include "instamap/util/atomic_file.hpp"
 #include "instamap/eval/trajectory_metrics.hpp"
 
-namespace instamap::cli {
+namespace instamap::pipeline {
 
 long peakRssBytes() {
   rusage u{};
@@ -17,7 +17,7 @@ long peakRssBytes() {
   return u.ru_maxrss * 1024L;  // Linux reports KiB
 }
 
-void RunReport::add(const pipeline::FrameResult& r) {
+void RunReport::add(const FrameResult& r) {
   times_.push_back(r.times);
   w_rgb_.push_back(r.w_rgb);
   if (r.lost) lost_.emplace_back(r.index, r.lost_reason);
@@ -30,7 +30,7 @@ void RunReport::add(const pipeline::FrameResult& r) {
   refine_resets_ += r.semantics.refinement.reset;
 }
 
-json::Value RunReport::semanticsJson(const pipeline::Mapper& mapper, std::size_t skipped_frames) const {
+json::Value RunReport::semanticsJson(const Mapper& mapper, std::size_t skipped_frames) const {
   json::Value j;
   const auto& table = mapper.instances();
   std::size_t object_surfels = 0;
@@ -94,7 +94,7 @@ void RunReport::writeFrameTimes(const std::filesystem::path& csv) const {
   file.commit();
 }
 
-json::Value RunReport::toJson(const pipeline::Mapper& mapper, bool interrupted) const {
+json::Value RunReport::toJson(const Mapper& mapper, bool interrupted) const {
   const auto& m = mapper.map();
   std::size_t stable = 0, active = 0;
   for (std::size_t i = 0; i < m.slots(); ++i) {
@@ -145,8 +145,8 @@ json::Value RunReport::toJson(const pipeline::Mapper& mapper, bool interrupted) 
   t.set("total", stats(total));
   j.set("time_per_frame_ms", t);
   j.set("rgb_weight", mapper.rgbWeight().describe());
-  j.set("config", pipeline::configToJson(mapper.config()));
+  j.set("config", configToJson(mapper.config()));
   return j;
 }
 
-}  // namespace instamap::cli
+}  // namespace instamap::pipeline
