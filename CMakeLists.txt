@@ -8,6 +8,7 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 
 option(INSTAMAP_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(INSTAMAP_BUILD_PYTHON "Build the Python module (needs pybind11; skipped with a message when absent)" ON)
 option(INSTAMAP_BUILD_BENCH "Build the Google Benchmark programs in bench/" OFF)
 option(INSTAMAP_NATIVE "Compile with -march=native (not for installed/distributed builds)" OFF)
 option(INSTAMAP_WERROR "Treat compiler warnings as errors" OFF)
@@ -26,6 +27,10 @@ set(CMAKE_INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
 
 add_subdirectory(lib)
 add_subdirectory(apps)
+set(INSTAMAP_PYTHON_BUILT OFF)
+if(INSTAMAP_BUILD_PYTHON AND NOT INSTAMAP_FUZZ)
+  add_subdirectory(python)
+endif()
 
 if(INSTAMAP_BUILD_TESTS)
   enable_testing()

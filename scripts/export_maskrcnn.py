@@ -12,6 +12,15 @@ box (background first), not just the winning score.
   scripts/export_maskrcnn.py SEQUENCE --out DIR --checkpoint maskrcnn_coco.pth
   scripts/export_maskrcnn.py SEQUENCE --out DIR --random-weights   # smoke test
 
+Live mode (--map): the detector and instamap's mapper run in one process,
+each frame's detections go straight into instamap.Mapper (no files in
+between), and --out receives the run folder `instamap run` would write:
+
+  scripts/export_maskrcnn.py SEQUENCE --out RUN --checkpoint ... --map
+
+It needs the instamap Python module (installed with the library, or
+PYTHONPATH=build/release/python).
+
 Debian 12: apt-get install python3-torchvision. The COCO checkpoint
 (maskrcnn_resnet50_fpn_coco-bf2d0c1e.pth) is not downloaded by this script.
 """
@@ -55,6 +64,36 @@ def read_rgb_list(seq):
     fail(f"{seq}: neither associations.txt nor rgb.txt found")
 
 
+def live_map(a, classes, detect):
+    """Runs detector and mapper frame by frame; writes the run folder to a.out."""
+    try:
+        import instamap
+    except ImportError as e:
+        fail(f"{e} (install instamap, or set PYTHONPATH=build/release/python)")
+    import torch
+
+    try:
+        seq = instamap.Sequence(a.sequence)
+        if a.map_threads > 0:
+            instamap.set_num_threads(a.map_threads)
+        n = min(a.frames, len(seq)) if a.frames > 0 else len(seq)
+        first = seq[0]
+        mapper = instamap.Mapper(seq.camera, first.depth.shape[1], first.depth.shape[0], config=a.config,
+                                 rgb_weight=a.rgb_weight, classes=classes, semantic=True)
+        total = lost = 0
+        with torch.no_grad():
+            for i in range(n):
+                frame = seq[i]
+                dets = detect(frame.rgb)
+                total += len(dets)
+                lost += mapper.process_frame(frame, detections=dets).lost
+        mapper.save(a.out, overwrite=a.overwrite)
+    except ValueError as e:  # instamap.InputError included: one line naming the file or parameter
+        fail(str(e))
+    print(f"export_maskrcnn: mapped {n} frames ({lost} lost), {total} detections, "
+          f"{len(mapper.instances())} instances -> {a.out}")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("sequence", help="TUM-layout sequence folder")
@@ -69,6 +108,13 @@ def main():
     ap.add_argument("--frames", type=int, default=0, help="first N frames only (0 = all)")
     ap.add_argument("--seed", type=int, default=0, help="seed for --random-weights")
     ap.add_argument("--threads", type=int, default=0, help="torch CPU threads (0 = default)")
+    live = ap.add_argument_group("live mode (--map)")
+    live.add_argument("--map", action="store_true",
+                      help="map with instamap in this process; --out gets the run folder, not predictions")
+    live.add_argument("--config", help="instamap parameters (JSON file, as instamap run --config)")
+    live.add_argument("--rgb-weight", help="const:W, learned or learned:FILE (default: the config's)")
+    live.add_argument("--map-threads", type=int, default=0, help="mapper OpenMP threads (0 = all cores)")
+    live.add_argument("--overwrite", action="store_true", help="replace an earlier instamap run in --out")
     a = ap.parse_args()
 
     try:
@@ -106,6 +152,34 @@ def main():
             fail(f"{a.checkpoint}: cannot load checkpoint: {str(e).splitlines()[0]}")
     model.eval()
 
+    def detect(img):
+        """(soft mask float32 HxW in [0, 1], class_probs, score) per kept detection."""
+        x = torch.from_numpy(img).permute(2, 0, 1).float() / 255.0
+        orig = [tuple(x.shape[-2:])]
+        images, _ = model.transform([x])
+        feats = model.backbone(images.tensors)
+        proposals, _ = model.rpn(images, feats)
+        dets, _ = model.roi_heads(feats, proposals, images.image_sizes)
+        # Full class distribution of each final box: the box head's softmax.
+        boxes = [d["boxes"] for d in dets]
+        head = model.roi_heads.box_head(model.roi_heads.box_roi_pool(feats, boxes, images.image_sizes))
+        logits, _ = model.roi_heads.box_predictor(head)
+        probs = torch.softmax(logits.double(), dim=1)
+        dets = model.transform.postprocess(dets, images.image_sizes, orig)[0]
+        out = []
+        for k in range(len(dets["scores"])):
+            score = float(dets["scores"][k])
+            if score < a.score_threshold:
+                continue
+            soft = dets["masks"][k, 0].clamp(0, 1).numpy().astype(np.float32)
+            p = probs[k].numpy()
+            p = p / p.sum()
+            out.append((soft, [float(v) for v in p], score))
+        return out
+
+    if a.map:
+        return live_map(a, classes, detect)
+
     frames = read_rgb_list(a.sequence)
     if a.frames > 0:
         frames = frames[: a.frames]
@@ -119,29 +193,11 @@ def main():
                 img = np.array(Image.open(path).convert("RGB"))
             except Exception as e:  # noqa: BLE001
                 fail(f"{path}: cannot decode image: {e}")
-            x = torch.from_numpy(img).permute(2, 0, 1).float() / 255.0
-            orig = [tuple(x.shape[-2:])]
-            images, _ = model.transform([x])
-            feats = model.backbone(images.tensors)
-            proposals, _ = model.rpn(images, feats)
-            dets, _ = model.roi_heads(feats, proposals, images.image_sizes)
-            # Full class distribution of each final box: the box head's softmax.
-            boxes = [d["boxes"] for d in dets]
-            head = model.roi_heads.box_head(model.roi_heads.box_roi_pool(feats, boxes, images.image_sizes))
-            logits, _ = model.roi_heads.box_predictor(head)
-            probs = torch.softmax(logits.double(), dim=1)
-            dets = model.transform.postprocess(dets, images.image_sizes, orig)[0]
             instances = []
-            for k in range(len(dets["scores"])):
-                score = float(dets["scores"][k])
-                if score < a.score_threshold:
-                    continue
-                soft = dets["masks"][k, 0].clamp(0, 1).numpy()
+            for soft, p, score in detect(img):
                 name = f"{stem}_{len(instances)}.png"
                 Image.fromarray(np.rint(soft * 255.0).astype(np.uint8)).save(os.path.join(a.out, name))
-                p = probs[k].numpy()
-                p = p / p.sum()
-                instances.append({"mask": name, "class_probs": [float(v) for v in p], "score": score})
+                instances.append({"mask": name, "class_probs": p, "score": score})
             with open(os.path.join(a.out, stem + ".json.tmp"), "w") as f:
                 json.dump({"classes": classes, "instances": instances}, f)
             os.replace(os.path.join(a.out, stem + ".json.tmp"), os.path.join(a.out, stem + ".json"))

@@ -8,6 +8,7 @@ packages=(
   zlib1g-dev clang
   libgtest-dev libgmock-dev libbenchmark-dev
   python3-torchvision  # tests of scripts/export_maskrcnn.py
+  python3-dev python3-numpy pybind11-dev python3-pybind11 python3-pytest  # the Python API and its tests
 )
 missing=()
 for p in "${packages[@]}"; do

@@ -39,4 +39,11 @@ target_link_libraries(test_pcl_interop PRIVATE ${PCL_LIBRARIES})
 instamap_test(test_realdata LABELS realdata SOURCES eval/realdata_test.cpp)
 
 add_subdirectory(cli)
+if(INSTAMAP_PYTHON_BUILT)
+  add_subdirectory(python)
+elseif(INSTAMAP_BUILD_PYTHON)
+  # The README's test command installs pybind11: a missing module is a failure, not a skip.
+  add_test(NAME python.module_built COMMAND ${CMAKE_COMMAND} -E false)
+  set_tests_properties(python.module_built PROPERTIES LABELS "unit;python")
+endif()
 add_subdirectory(consumer)
