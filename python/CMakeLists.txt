@@ -21,8 +21,11 @@ set(INSTAMAP_PYTHON_BUILT ON PARENT_SCOPE)
 set(pkg_dir ${CMAKE_CURRENT_BINARY_DIR}/instamap)
 set(INSTAMAP_PYTHON_BUILD_DIR ${CMAKE_CURRENT_BINARY_DIR} PARENT_SCOPE)
 # NO_EXTRAS: no LTO (slow to link, nothing to gain across this thin layer).
-pybind11_add_module(_instamap MODULE NO_EXTRAS src/module.cpp src/sequence.cpp src/mapper.cpp src/eval.cpp)
+pybind11_add_module(_instamap MODULE NO_EXTRAS src/module.cpp src/sequence.cpp src/mapper.cpp src/masks.cpp src/eval.cpp)
 target_link_libraries(_instamap PRIVATE instamap::instamap OpenMP::OpenMP_CXX instamap_build_options)
+# The mask conversion's selects vectorise only when float compares may not trap
+# (no change to any result: nothing here reads floating-point exception flags).
+set_source_files_properties(src/masks.cpp PROPERTIES COMPILE_OPTIONS -fno-trapping-math)
 set_target_properties(_instamap PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${pkg_dir})
 set(py_sources instamap/__init__.py instamap/eval.py)
 foreach(f ${py_sources})

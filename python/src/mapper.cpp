@@ -1,6 +1,7 @@
 // instamap.Mapper: the mapping pipeline frame by frame from numpy arrays,
 // detections in memory, the map as numpy arrays, and save() writing what
 // `instamap run` writes.
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <mutex>
@@ -10,6 +11,7 @@
 #include <pybind11/stl.h>
 
 #include "arrays.hpp"
+#include "masks.hpp"
 #include "bindings.hpp"
 #include "instamap/core/error.hpp"
 #include "instamap/io/run_folder.hpp"
@@ -42,6 +44,7 @@ struct MapperState {
   std::atomic<long> exports{0};
   std::mutex busy;                         // one process()/save() at a time
   cv::Mat bgr;                             // reused RGB -> BGR buffer
+  std::vector<cv::Mat> mask_pool;          // reused 8-bit masks of float32 detections
 };
 using StatePtr = std::shared_ptr<MapperState>;
 
@@ -49,28 +52,24 @@ std::string itemName(const char* what, std::size_t k, const char* field) {
   return std::string(what) + "[" + std::to_string(k) + "]." + field;
 }
 
-cv::Mat parseMask(const py::handle& obj, const std::string& name, int w, int h) {
+/// uint8 masks are used in place (the pipeline reads masks only during the
+/// call); float32 masks are checked and converted later (convertMasks).
+cv::Mat parseMask(const py::handle& obj, const std::string& name, int w, int h, std::size_t k,
+                  std::vector<FloatMask>& pending) {
   if (!py::isinstance<py::array>(obj)) {
     throw py::type_error(name + ": expected a numpy array (float32 in [0, 1] or uint8), got " +
                          std::string(py::str(py::type::of(obj).attr("__name__"))));
   }
   const py::array a = py::reinterpret_borrow<py::array>(obj);
   if (a.dtype().is(py::dtype::of<std::uint8_t>())) {
-    const py::array c = checkedArray<std::uint8_t>(a, name.c_str(), {h, w});
-    return matView(c, CV_8UC1).clone();
+    return matView(checkedArray<std::uint8_t>(a, name.c_str(), {h, w}), CV_8UC1);
   }
   if (!a.dtype().is(py::dtype::of<float>())) {
     throw py::type_error(name + ": expected dtype float32 (p in [0, 1]) or uint8 (round(255 p)), got " +
                          std::string(py::str(a.dtype())));
   }
-  const py::array c = checkedArray<float>(a, name.c_str(), {h, w});
-  const cv::Mat p = matView(c, CV_32FC1);
-  double lo = 0, hi = 0;
-  cv::minMaxLoc(p, &lo, &hi);
-  if (!cv::checkRange(p) || lo < 0.0 || hi > 1.0) throw py::value_error(name + ": values must be finite and in [0, 1]");
-  cv::Mat m;
-  p.convertTo(m, CV_8UC1, 255.0);  // round(255 p), as the predictions format stores it
-  return m;
+  pending.push_back({matView(checkedArray<float>(a, name.c_str(), {h, w}), CV_32FC1), k, name});
+  return cv::Mat();  // filled by convertMasks
 }
 
 std::vector<double> parseProbs(const py::handle& obj, const std::string& name) {
@@ -87,7 +86,7 @@ std::vector<double> parseProbs(const py::handle& obj, const std::string& name) {
 /// tuples or {"mask", "class_probs", "score"} dicts, or a dict with the
 /// predictions format's fields ("classes", "instances", optional "weight").
 /// Checked as readPredictions checks a file.
-io::FramePredictions parseDetections(const py::handle& obj, MapperState& s) {
+io::FramePredictions parseDetections(const py::handle& obj, MapperState& s, std::vector<FloatMask>& pending) {
   const char* what = "detections";
   io::FramePredictions fp;
   py::handle items = obj;
@@ -144,7 +143,7 @@ io::FramePredictions parseDetections(const py::handle& obj, MapperState& s) {
                            "]: expected (mask, class_probs, score) or a dict with 'mask' and 'class_probs'");
     }
     io::PredictedInstance inst;
-    inst.mask = parseMask(mask, itemName(what, k, "mask"), s.width, s.height);
+    inst.mask = parseMask(mask, itemName(what, k, "mask"), s.width, s.height, k, pending);
     inst.class_probs = parseProbs(probs, itemName(what, k, "class_probs"));
     try {
       inst.score = py::cast<double>(score);
@@ -321,7 +320,8 @@ pipeline::FrameResult process(const StatePtr& s, const py::handle& rgb, const py
   const py::array rgb_a = checkedArray<std::uint8_t>(rgb, "rgb", {s->height, s->width, 3});
   const py::array depth_a = checkedArray<std::uint16_t>(depth, "depth", {s->height, s->width});
   std::optional<io::FramePredictions> det;
-  if (!detections.is_none()) det = parseDetections(detections, *s);
+  std::vector<FloatMask> pending;
+  if (!detections.is_none()) det = parseDetections(detections, *s, pending);
   if (weight && !(std::isfinite(*weight) && *weight >= 0)) throw py::value_error("weight: must be a non-negative number");
   std::optional<double> pw = weight;
   if (!pw && det) pw = det->weight;
@@ -346,6 +346,7 @@ pipeline::FrameResult process(const StatePtr& s, const py::handle& rgb, const py
   {
     py::gil_scoped_release unlocked;
     std::lock_guard<std::mutex> lock(s->busy);
+    if (det) convertMasks(pending, *det, s->mask_pool);
     // Views are made under the same lock, so none can appear while the map changes.
     if (const long views = s->exports.load(); views > 0) {
       throw py::buffer_error("process: " + std::to_string(views) +

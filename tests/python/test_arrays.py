@@ -103,6 +103,10 @@ def test_bad_detections_raise_naming_the_detection(mapper, frame):
         mapper.process(frame.rgb, frame.depth, [(good.astype(np.int32), probs, 1.0)])
     with pytest.raises(ValueError, match=r"detections\[0\].mask: values must be finite and in \[0, 1\]"):
         mapper.process(frame.rgb, frame.depth, [(good + 2, probs, 1.0)])
+    nan = good.copy()
+    nan[60, 80] = np.nan
+    with pytest.raises(ValueError, match=r"detections\[1\].mask: values must be finite and in \[0, 1\]"):
+        mapper.process(frame.rgb, frame.depth, [(good, probs, 1.0), (nan, probs, 1.0)])
     with pytest.raises(ValueError, match=r"detections\[1\].class_probs: class_probs sum to 0.900000, not 1"):
         mapper.process(frame.rgb, frame.depth, [(good, probs, 1.0), (good, [0.5, 0.4], 1.0)])
     with pytest.raises(ValueError, match=r"detections\[0\].class_probs: has 4 entries but there are 2 classes"):
