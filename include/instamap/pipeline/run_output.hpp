@@ -1,6 +1,6 @@
 #pragma once
 /// The result files of a mapping run, written the same way by `instamap run`
-/// and by the Python API's Mapper.save (docs/formats.md, "Run folder"):
+/// and by the Python API's Mapper.save (docs/formats.md, "Written by `instamap run --out DIR`"):
 /// map.ply, frame_times.csv and report.json, and with semantics
 /// instances.json, objects/<id>_<class>.ply, map_instances.ply and
 /// masks/<stem>.png (instance ids reprojected from the final map).
