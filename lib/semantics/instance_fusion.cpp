@@ -30,14 +30,18 @@ map::PixelSemantics pixelSemantics(const std::vector<cv::Mat>& soft_masks, const
   const double cut = maskByteCut(mask_threshold);
   cv::Mat more, above;
   for (std::size_t k = 0; k < soft_masks.size(); ++k) {
-    const cv::Mat& m = soft_masks[k];
+    // Only the mask's non-zero box can change anything (0 never wins or exceeds the cut).
+    const cv::Rect box = cv::boundingRect(soft_masks[k]);
+    if (box.empty()) continue;
+    const cv::Mat m = soft_masks[k](box);
+    cv::Mat b = best(box);
     if (ids[k] != 0) {
-      cv::compare(m, best, more, cv::CMP_GT);
+      cv::compare(m, b, more, cv::CMP_GT);
       cv::threshold(m, above, cut, 255, cv::THRESH_BINARY);
       cv::bitwise_and(more, above, more);
-      s.instance.setTo(ids[k], more);
+      s.instance(box).setTo(ids[k], more);
     }
-    cv::max(best, m, best);
+    cv::max(b, m, b);
   }
   best.convertTo(s.p_object, CV_32F, 1.0 / 255.0);
   return s;
@@ -78,9 +82,10 @@ InstanceFusionResult InstanceFusion::apply(const FrameSegmentation& seg, const c
       soft.push_back(d.mask);
     }
     soft_of.push_back(k);
-    cv::Mat b;
-    cv::threshold(soft.back(), b, cut, 255, cv::THRESH_BINARY);
-    if (cv::countNonZero(b) < config_.min_mask_pixels) continue;
+    const cv::Rect box = cv::boundingRect(soft.back());  // thresholded only where non-zero
+    cv::Mat b = cv::Mat::zeros(soft.back().size(), CV_8UC1);
+    if (!box.empty()) cv::threshold(soft.back()(box), b(box), cut, 255, cv::THRESH_BINARY);
+    if (box.empty() || cv::countNonZero(b(box)) < config_.min_mask_pixels) continue;
     binary.push_back(std::move(b));
     used.push_back(k);
   }

@@ -1,5 +1,6 @@
 // Issue 10: each instance's 3D footprint, extent-aware association, merging.
 #include <gtest/gtest.h>
+#include <omp.h>
 
 #include "instamap/map/surfel_map.hpp"
 #include "instamap/semantics/instance_association.hpp"
@@ -175,4 +176,33 @@ TEST(ObjectProbability, AMissIsNoEvidenceButOutsideTheMaskIs) {
   EXPECT_TRUE(map::updatesObjectProbability(s, 0)) << "background surfels always average";
   s.detected = detectedInstances({}, t, 2);  // a frame without detections
   EXPECT_FALSE(map::updatesObjectProbability(s, 1));
+}
+
+TEST(InstanceExtent, FootprintIsTheSameForAnyThreadCount) {
+  map::SurfelMap m;
+  addPatch(m, 1, 0.0f, 1.0f, 0.1f);
+  addPatch(m, 2, 0.05f, 1.2f, 0.1f);  // overlaps the first in the image, behind it
+  addPatch(m, 3, -0.1f, 0.8f, 0.05f);
+  const int threads = omp_get_max_threads();
+  omp_set_num_threads(1);
+  const auto one = InstanceFootprints::project(m, Pose::Identity(), kK, kImage, {8, 0.05});
+  omp_set_num_threads(2);
+  const auto two = InstanceFootprints::project(m, Pose::Identity(), kK, kImage, {8, 0.05});
+  omp_set_num_threads(threads);
+  std::size_t entries = 0;
+  for (int k = 0; k < one.grid().area(); ++k) {
+    ASSERT_EQ(one.cell(k).size(), two.cell(k).size()) << k;
+    for (std::size_t e = 0; e < one.cell(k).size(); ++e) {
+      EXPECT_EQ(one.cell(k)[e].id, two.cell(k)[e].id);
+      EXPECT_EQ(one.cell(k)[e].z_min, two.cell(k)[e].z_min);
+      EXPECT_EQ(one.cell(k)[e].z_max, two.cell(k)[e].z_max);
+      if (e > 0) {
+        EXPECT_LT(one.cell(k)[e - 1].id, one.cell(k)[e].id);  // sorted by id
+      }
+    }
+    entries += one.cell(k).size();
+  }
+  EXPECT_GT(entries, 20u);
+  const cv::Mat mask = rect(kImage, {60, 40, 40, 40});
+  EXPECT_EQ(one.inside(mask), two.inside(mask));
 }

@@ -47,6 +47,38 @@ TEST(PixelSemantics, ThresholdIsStrict) {
   EXPECT_EQ(s.instance.at<int>(0, 1), 4);
 }
 
+TEST(PixelSemantics, EqualsTheWholeImageDefinitionOnRandomMasks) {
+  // Reference: every pixel takes the highest soft value; an id is set where a
+  // labelled mask is above the cut and exceeds every earlier mask there.
+  const cv::Size size(64, 48);
+  cv::RNG rng(7);
+  for (int trial = 0; trial < 20; ++trial) {
+    std::vector<cv::Mat> masks;
+    std::vector<int> ids;
+    for (int k = 0; k < 4; ++k) {
+      cv::Mat m = cv::Mat::zeros(size, CV_8UC1);
+      const int x = rng.uniform(0, 50), y = rng.uniform(0, 36);
+      cv::Mat roi = m(cv::Rect(x, y, rng.uniform(1, 64 - x), rng.uniform(1, 48 - y)));
+      rng.fill(roi, cv::RNG::UNIFORM, 0, 256);
+      if (k == 2 && trial % 3 == 0) m.setTo(0);  // an empty mask
+      masks.push_back(m);
+      ids.push_back(k == 1 ? 0 : k + 3);
+    }
+    const map::PixelSemantics s = pixelSemantics(masks, ids, 0.5, size);
+    for (int v = 0; v < size.height; ++v)
+      for (int u = 0; u < size.width; ++u) {
+        int best = 0, id = 0;
+        for (std::size_t k = 0; k < masks.size(); ++k) {
+          const int p = masks[k].at<std::uint8_t>(v, u);
+          if (ids[k] != 0 && p > best && maskByteAbove(static_cast<std::uint8_t>(p), 0.5)) id = ids[k];
+          best = std::max(best, p);
+        }
+        ASSERT_EQ(s.instance.at<std::int32_t>(v, u), id) << trial << " " << u << "," << v;
+        ASSERT_FLOAT_EQ(s.p_object.at<float>(v, u), static_cast<float>(best) / 255.0f);
+      }
+  }
+}
+
 TEST(InstanceFusion, CreatesThenJoinsAndAveragesClasses) {
   const cv::Size size(20, 10);
   InstanceTable table;
