@@ -39,11 +39,10 @@ def main():
     seq = instamap.Sequence(a.sequence)
     mapper = instamap.Mapper(seq.camera, *seq.size)
     n = min(a.frames, len(seq)) if a.frames > 0 else len(seq)
-    for i in range(n):
-        frame = seq[i]
+    for frame in seq.stream(0, n):  # decoded ahead by a reader thread
         r = mapper.process_frame(frame, detections=detections_of(a.sequence, frame.stem))
         if r.lost:
-            print(f"frame {i}: lost ({r.lost_reason})")
+            print(f"frame {frame.index}: lost ({r.lost_reason})")
     print(f"{n} frames, {mapper.surfel_count} surfels, median {mapper.report()['time_per_frame_ms']['total']['median']:.1f} ms per frame")
     if seq.ground_truth is not None:
         ate = instamap.eval.ate(seq.ground_truth, mapper.trajectory())

@@ -55,7 +55,8 @@ class Sequence:
     """A TUM-layout RGB-D sequence folder (rgb.txt/depth.txt or associations.txt).
 
     len(seq), seq[i] and iteration give Frame objects (rgb, depth, timestamp,
-    stamp_text, stem); seq.camera the intrinsics (camera.txt, TUM defaults);
+    stamp_text, stem); iteration and seq.stream() decode ahead in a reader
+    thread; seq.camera the intrinsics (camera.txt, TUM defaults);
     seq.ground_truth the (N, 8) groundtruth.txt or None.
     """
 
@@ -72,8 +73,13 @@ class Sequence:
         return self._seq[i]
 
     def __iter__(self):
-        for i in range(len(self)):
-            yield self._seq[i]
+        return self.stream()
+
+    def stream(self, first=0, count=None, read_ahead=4):
+        """Frames first .. first+count-1 in order, decoded ahead by a reader thread
+        (up to read_ahead frames), as `instamap run` reads them: decoding overlaps
+        mapping. A broken file raises InputError when its frame is reached."""
+        return self._seq.stream(first, count, read_ahead)
 
     @property
     def size(self):

@@ -32,18 +32,15 @@ struct PyFrame {
   py::array rgb, depth;
 };
 
-PyFrame loadFrame(const io::Sequence& seq, py::ssize_t i) {
-  const auto n = static_cast<py::ssize_t>(seq.size());
-  if (i < 0) i += n;
-  if (i < 0 || i >= n) throw py::index_error("frame index out of range (" + std::to_string(n) + " frames)");
-  io::Frame f;
-  {
-    py::gil_scoped_release unlocked;
-    f = seq.load(static_cast<std::size_t>(i));
-    cv::Mat rgb;
-    cv::cvtColor(f.rgb, rgb, cv::COLOR_BGR2RGB);  // numpy users expect RGB
-    f.rgb = rgb;
-  }
+/// The library's frame (BGR) as a Python frame (RGB); call without the GIL
+/// for the conversion, with it for the arrays (toPyFrame).
+void toRgb(io::Frame& f) {
+  cv::Mat rgb;
+  cv::cvtColor(f.rgb, rgb, cv::COLOR_BGR2RGB);  // numpy users expect RGB
+  f.rgb = rgb;
+}
+
+PyFrame toPyFrame(const io::Frame& f) {
   PyFrame p;
   p.index = f.index;
   p.timestamp = f.info.timestamp;
@@ -55,6 +52,25 @@ PyFrame loadFrame(const io::Sequence& seq, py::ssize_t i) {
   p.depth = arrayOfMat(f.depth);
   return p;
 }
+
+PyFrame loadFrame(const io::Sequence& seq, py::ssize_t i) {
+  const auto n = static_cast<py::ssize_t>(seq.size());
+  if (i < 0) i += n;
+  if (i < 0 || i >= n) throw py::index_error("frame index out of range (" + std::to_string(n) + " frames)");
+  io::Frame f;
+  {
+    py::gil_scoped_release unlocked;
+    f = seq.load(static_cast<std::size_t>(i));
+    toRgb(f);
+  }
+  return toPyFrame(f);
+}
+
+/// Frames decoded ahead by the library's reader thread (io::FrameStream),
+/// as `instamap run` reads them: decoding overlaps the caller's work.
+struct PyFrameStream {
+  std::unique_ptr<io::FrameStream> stream;
+};
 
 }  // namespace
 
@@ -95,6 +111,19 @@ void bindSequence(py::module_& m) {
       .def_readonly("rgb", &PyFrame::rgb)
       .def_readonly("depth", &PyFrame::depth);
 
+  py::class_<PyFrameStream>(m, "_FrameStream")
+      .def("__iter__", [](py::object self) { return self; })
+      .def("__next__", [](PyFrameStream& st) {
+        std::optional<io::Frame> f;
+        {
+          py::gil_scoped_release unlocked;
+          f = st.stream->next();  // rethrows what the reader hit (InputError naming the file)
+          if (f) toRgb(*f);
+        }
+        if (!f) throw py::stop_iteration();
+        return toPyFrame(*f);
+      });
+
   py::class_<io::Sequence>(m, "_Sequence")
       .def(py::init([](const std::filesystem::path& dir, std::optional<std::vector<double>> intrinsics,
                        std::optional<double> depth_scale) {
@@ -112,6 +141,15 @@ void bindSequence(py::module_& m) {
            py::arg("path"), py::arg("intrinsics") = py::none(), py::arg("depth_scale") = py::none())
       .def("__len__", &io::Sequence::size)
       .def("__getitem__", &loadFrame)
+      .def("stream", [](const io::Sequence& seq, std::size_t first, std::optional<std::size_t> count,
+                        std::size_t read_ahead) {
+             if (read_ahead < 1) throw py::value_error("read_ahead: must be at least 1");
+             PyFrameStream st;
+             st.stream = std::make_unique<io::FrameStream>(seq, first, count.value_or(seq.size()), read_ahead);
+             return st;
+           },
+           py::arg("first") = 0, py::arg("count") = py::none(), py::arg("read_ahead") = 4,
+           py::keep_alive<0, 1>())  // the stream reads through the sequence
       .def_property_readonly("path", [](const io::Sequence& s) { return s.dir().string(); })
       .def_property_readonly("camera", &io::Sequence::camera)
       .def_property_readonly("list_source", &io::Sequence::listSource)

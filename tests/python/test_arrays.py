@@ -1,5 +1,6 @@
 """numpy in and out: zero-copy where claimed, lifetimes, argument checks."""
 import gc
+import os
 
 import numpy as np
 import pytest
@@ -176,3 +177,28 @@ def test_input_errors_carry_the_cli_message(tmp_path, cli):
         instamap.eval.ate(np.tile([0, 0, 0, 0, 0, 0, 0, 1.0], (3, 1)), np.zeros(8))
     with pytest.raises(ValueError, match="gt: row 0 has a zero quaternion"):
         instamap.eval.ate(np.zeros((3, 8)), np.zeros((3, 8)))
+
+
+def test_streamed_frames_equal_indexed_frames_and_errors_arrive_with_their_frame(seq_dir, tmp_path):
+    import shutil
+    s = instamap.Sequence(seq_dir)
+    streamed = list(s.stream(2, 5, read_ahead=2))
+    assert [f.index for f in streamed] == [2, 3, 4, 5, 6]
+    for f in streamed:
+        g = s[f.index]
+        assert f.stem == g.stem and f.stamp_text == g.stamp_text
+        assert np.array_equal(f.rgb, g.rgb) and np.array_equal(f.depth, g.depth)
+    assert len(list(s)) == len(s)
+    assert list(s.stream(len(s))) == []
+    with pytest.raises(ValueError, match="read_ahead"):
+        s.stream(read_ahead=0)
+    # a broken depth image: the frames before it arrive, then the error names the file
+    broken = tmp_path / "seq"
+    shutil.copytree(seq_dir, broken)
+    bad = instamap.Sequence(broken)[3].depth_path
+    with open(bad, "wb") as fh:
+        fh.write(b"not a png")
+    it = instamap.Sequence(broken).stream()
+    assert [next(it).index for _ in range(3)] == [0, 1, 2]
+    with pytest.raises(instamap.InputError, match=os.path.basename(bad)):
+        next(it)
