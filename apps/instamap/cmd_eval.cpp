@@ -68,13 +68,9 @@ int evalRpe(const ArgList& argv) {
       .option("--json", "FILE", "write all figures as JSON", &json_out);
   if (!a.parse(argv)) return 0;
   eval::RpeOptions o;
-  if (unit == "s") {
-    o.unit = eval::DeltaUnit::Seconds;
-  } else if (unit == "frames" || unit == "f") {
-    o.unit = eval::DeltaUnit::Frames;
-  } else {
-    throw UsageError("--delta-unit: expected s or frames, got '" + unit + "'");
-  }
+  const std::optional<eval::DeltaUnit> u = eval::parseDeltaUnit(unit);
+  if (!u) throw UsageError("--delta-unit: expected s or frames, got '" + unit + "'");
+  o.unit = *u;
   if (!(delta > 0)) throw UsageError("--delta must be positive");
   o.delta = delta;
   o.offset = offset;
@@ -154,11 +150,7 @@ int evalRecon(const ArgList& argv) {
   std::printf("mean reconstruction error: %.2f mm (%zu objects, %zu without a model nearby)\n", r.mean_mm,
               r.objects.size(), r.unmatched.size());
   if (!json_out.empty()) json::writeFile(json_out, eval::reconToJson(r));
-  if (r.objects.empty()) {
-    throw InputError(std::filesystem::path(run), "no object matched a model of " + models + " (" +
-                                                     std::to_string(r.unmatched.size()) +
-                                                     " objects, none within reach of a model after the trajectory alignment)");
-  }
+  eval::requireMatchedObject(r, run, models);
   return 0;
 }
 

@@ -252,4 +252,12 @@ ReconResult evaluateReconstruction(const fs::path& run_dir, const fs::path& mode
   return res;
 }
 
+void requireMatchedObject(const ReconResult& r, const std::filesystem::path& run_dir,
+                          const std::filesystem::path& models_dir) {
+  if (!r.objects.empty()) return;
+  throw InputError(run_dir, "no object matched a model of " + models_dir.string() + " (" +
+                                std::to_string(r.unmatched.size()) +
+                                " objects, none within reach of a model after the trajectory alignment)");
+}
+
 }  // namespace instamap::eval

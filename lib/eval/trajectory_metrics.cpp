@@ -59,6 +59,12 @@ Stats stats(const std::vector<double>& e) {
 
 }  // namespace
 
+std::optional<DeltaUnit> parseDeltaUnit(const std::string& text) {
+  if (text == "s") return DeltaUnit::Seconds;
+  if (text == "frames" || text == "f") return DeltaUnit::Frames;
+  return std::nullopt;
+}
+
 double median(std::vector<double> v) {
   if (v.empty()) return 0.0;
   std::sort(v.begin(), v.end());

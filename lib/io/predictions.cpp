@@ -90,7 +90,7 @@ std::optional<FramePredictions> readPredictions(const fs::path& dir, const std::
         if (!(p >= 0.0 && p <= 1.0)) throw std::runtime_error(where + "class probability outside [0, 1]");
         sum += p;
       }
-      if (std::abs(sum - 1.0) > 1e-3) {
+      if (std::abs(sum - 1.0) > kClassProbSumTolerance) {
         throw std::runtime_error(where + "class_probs sum to " + std::to_string(sum) + ", not 1");
       }
       const fs::path mask_path = dir / inst.mask_file;

@@ -23,7 +23,7 @@ cv::Mat labelIndexMap(const map::SurfelMap& map, const map::RenderedModel& index
 }
 
 map::PixelSemantics pixelSemantics(const std::vector<cv::Mat>& soft_masks, const std::vector<int>& ids,
-                                   double mask_threshold, cv::Size size) {
+                                   double mask_threshold, cv::Size size, const std::vector<cv::Rect>* boxes) {
   cv::Mat best = cv::Mat::zeros(size, CV_8UC1);
   map::PixelSemantics s;
   s.instance = cv::Mat::zeros(size, CV_32S);
@@ -31,7 +31,7 @@ map::PixelSemantics pixelSemantics(const std::vector<cv::Mat>& soft_masks, const
   cv::Mat more, above;
   for (std::size_t k = 0; k < soft_masks.size(); ++k) {
     // Only the mask's non-zero box can change anything (0 never wins or exceeds the cut).
-    const cv::Rect box = cv::boundingRect(soft_masks[k]);
+    const cv::Rect box = boxes ? (*boxes)[k] : cv::boundingRect(soft_masks[k]);
     if (box.empty()) continue;
     const cv::Mat m = soft_masks[k](box);
     cv::Mat b = best(box);
@@ -71,6 +71,7 @@ InstanceFusionResult InstanceFusion::apply(const FrameSegmentation& seg, const c
   // Every detection scoring enough counts for p_object; those with a large
   // enough binary mask also take part in the association.
   std::vector<cv::Mat> soft, binary;
+  std::vector<cv::Rect> soft_box;  // non-zero box of each soft mask
   std::vector<std::size_t> soft_of, used;  // detection index of each soft / binary mask
   const double cut = maskByteCut(config_.mask_threshold);
   for (std::size_t k = 0; k < seg.instances.size(); ++k) {
@@ -83,6 +84,7 @@ InstanceFusionResult InstanceFusion::apply(const FrameSegmentation& seg, const c
     }
     soft_of.push_back(k);
     const cv::Rect box = cv::boundingRect(soft.back());  // thresholded only where non-zero
+    soft_box.push_back(box);
     cv::Mat b = cv::Mat::zeros(soft.back().size(), CV_8UC1);
     if (!box.empty()) cv::threshold(soft.back()(box), b(box), cut, 255, cv::THRESH_BINARY);
     if (box.empty() || cv::countNonZero(b(box)) < config_.min_mask_pixels) continue;
@@ -148,7 +150,7 @@ InstanceFusionResult InstanceFusion::apply(const FrameSegmentation& seg, const c
   }
   std::vector<int> ids;
   for (std::size_t k : soft_of) ids.push_back(r.instance_of[k]);
-  r.pixels = pixelSemantics(soft, ids, config_.mask_threshold, rendered.size());
+  r.pixels = pixelSemantics(soft, ids, config_.mask_threshold, rendered.size(), &soft_box);
   if (config_.skip_missed_frames) {
     r.pixels.detected = detectedInstances(r.instance_of, table, config_.skip_missed_after);
   }

@@ -7,7 +7,6 @@
 
 #include "arrays.hpp"
 #include "bindings.hpp"
-#include "instamap/core/error.hpp"
 #include "instamap/eval/eval_json.hpp"
 #include "instamap/eval/trajectory_files.hpp"
 
@@ -69,13 +68,9 @@ void bindEval(py::module_& m) {
   e.def("rpe", [](const py::handle& gt, const py::handle& est, double delta, const std::string& unit, double offset,
                   double scale) {
     eval::RpeOptions o;
-    if (unit == "s") {
-      o.unit = eval::DeltaUnit::Seconds;
-    } else if (unit == "frames" || unit == "f") {
-      o.unit = eval::DeltaUnit::Frames;
-    } else {
-      throw py::value_error("delta_unit: expected 's' or 'frames', got '" + unit + "'");
-    }
+    const std::optional<eval::DeltaUnit> u = eval::parseDeltaUnit(unit);
+    if (!u) throw py::value_error("delta_unit: expected 's' or 'frames', got '" + unit + "'");
+    o.unit = *u;
     if (!(delta > 0)) throw py::value_error("delta: must be positive");
     if (!std::isfinite(offset)) throw py::value_error("offset: must be finite");
     if (!(std::isfinite(scale) && scale > 0)) throw py::value_error("scale: must be positive");
@@ -108,11 +103,7 @@ void bindEval(py::module_& m) {
     o.icp_max_distance = icp_max_distance;
     py::gil_scoped_release unlocked;
     const eval::ReconResult r = eval::evaluateReconstruction(run_dir, models, gt_trajectory, o);
-    if (r.objects.empty()) {  // as `instamap eval recon` reports it
-      throw InputError(run_dir, "no object matched a model of " + models.string() + " (" +
-                                    std::to_string(r.unmatched.size()) +
-                                    " objects, none within reach of a model after the trajectory alignment)");
-    }
+    eval::requireMatchedObject(r, run_dir, models);  // as `instamap eval recon` reports it
     return eval::reconToJson(r).dump(-1);
   }, py::arg("run_dir"), py::arg("models"), py::arg("gt_trajectory"), py::arg("icp") = true,
      py::arg("icp_max_distance") = 0.02);

@@ -182,7 +182,7 @@ io::FramePredictions parseDetections(const py::handle& obj, MapperState& s, std:
       if (!(v >= 0.0 && v <= 1.0)) throw py::value_error(name + ": class probability outside [0, 1]");
       sum += v;
     }
-    if (std::abs(sum - 1.0) > 1e-3) throw py::value_error(name + ": class_probs sum to " + std::to_string(sum) + ", not 1");
+    if (std::abs(sum - 1.0) > io::kClassProbSumTolerance) throw py::value_error(name + ": class_probs sum to " + std::to_string(sum) + ", not 1");
   }
   return fp;
 }
@@ -373,18 +373,20 @@ pipeline::FrameResult process(const StatePtr& s, const py::handle& rgb, const py
   return r;
 }
 
+Trajectory trajectoryOf(const std::vector<pipeline::RunFrame>& frames) {
+  Trajectory t;
+  for (const auto& f : frames) t.push_back({f.timestamp, f.pose});
+  return t;
+}
+
 void save(const StatePtr& s, const std::string& dir, bool overwrite, bool masks) {
   py::gil_scoped_release unlocked;
   std::lock_guard<std::mutex> lock(s->busy);
   if (s->frames.empty()) throw std::invalid_argument("save: no frame has been processed");
   io::OutputFolder folder = io::OutputFolder::prepare(dir, io::runLayout(), {}, overwrite);
-  Trajectory traj;
   std::vector<std::string> stamps;
-  for (const auto& f : s->frames) {
-    traj.push_back({f.timestamp, f.pose});
-    stamps.push_back(f.stamp_text);
-  }
-  io::writeTrajectory(folder.dir() / "trajectory.txt", traj, stamps);
+  for (const auto& f : s->frames) stamps.push_back(f.stamp_text);
+  io::writeTrajectory(folder.dir() / "trajectory.txt", trajectoryOf(s->frames), stamps);
   pipeline::RunOutputOptions o;
   o.semantic = s->mapper.semantic();
   o.masks = masks;
@@ -465,16 +467,7 @@ void bindMapper(py::module_& m) {
       .def("config_json", [](const StatePtr& s) { return pipeline::configToJson(s->mapper.config()).dump(-1); })
       .def("trajectory", [](const StatePtr& s) {
         std::lock_guard<std::mutex> lock(s->busy);
-        py::array_t<double> a({static_cast<py::ssize_t>(s->frames.size()), py::ssize_t{8}});
-        auto o = a.mutable_unchecked<2>();
-        for (std::size_t i = 0; i < s->frames.size(); ++i) {
-          const auto& f = s->frames[i];
-          const Eigen::Quaterniond q(f.pose.rotation());
-          const Eigen::Vector3d t = f.pose.translation();
-          const double row[8] = {f.timestamp, t.x(), t.y(), t.z(), q.x(), q.y(), q.z(), q.w()};
-          for (int k = 0; k < 8; ++k) o(static_cast<py::ssize_t>(i), k) = row[k];
-        }
-        return a;
+        return trajectoryArray(trajectoryOf(s->frames));
       })
       .def_property_readonly("frames", [](const StatePtr& s) { return s->frames.size(); })
       .def_property_readonly("pose", [](const StatePtr& s) { return poseArray(s->mapper.pose()); })

@@ -10,7 +10,6 @@
 #include "instamap/io/trajectory_io.hpp"
 
 namespace instamap::python {
-namespace {
 
 py::array trajectoryArray(const Trajectory& t) {
   py::array_t<double> a({static_cast<py::ssize_t>(t.size()), py::ssize_t{8}});
@@ -23,6 +22,8 @@ py::array trajectoryArray(const Trajectory& t) {
   }
   return std::move(a);
 }
+
+namespace {
 
 /// One loaded frame: images as numpy arrays sharing the decoded buffers.
 struct PyFrame {

@@ -76,4 +76,9 @@ std::vector<GroundTruthModel> readModels(const std::filesystem::path& dir);
 ReconResult evaluateReconstruction(const std::filesystem::path& run_dir, const std::filesystem::path& models_dir,
                                    const std::filesystem::path& gt_trajectory, const ReconOptions& options = {});
 
+/// Throws InputError naming the run when no object matched a model (a
+/// result with nothing scored is a failed evaluation, not a zero error).
+void requireMatchedObject(const ReconResult& r, const std::filesystem::path& run_dir,
+                          const std::filesystem::path& models_dir);
+
 }  // namespace instamap::eval

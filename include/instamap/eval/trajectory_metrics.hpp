@@ -1,6 +1,7 @@
 #pragma once
 /// Trajectory error metrics exactly as the TUM RGB-D benchmark's
 /// evaluate_ate.py and evaluate_rpe.py compute them.
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -33,6 +34,9 @@ struct AteOptions {
 AteResult computeAte(const Trajectory& gt, const Trajectory& est, const AteOptions& options = {});
 
 enum class DeltaUnit { Seconds, Frames };
+
+/// "s" -> Seconds, "frames" or "f" -> Frames, anything else nullopt.
+std::optional<DeltaUnit> parseDeltaUnit(const std::string& text);
 
 struct RpeOptions {
   double delta = 1.0;

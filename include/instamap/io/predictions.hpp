@@ -14,6 +14,9 @@
 
 namespace instamap::io {
 
+/// How far a class-probability vector's sum may be from 1.
+inline constexpr double kClassProbSumTolerance = 1e-3;
+
 struct PredictedInstance {
   cv::Mat mask;                     ///< CV_8UC1 soft mask, 255 = certain object
   std::vector<double> class_probs;  ///< over FramePredictions::classes

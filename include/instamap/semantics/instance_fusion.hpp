@@ -52,9 +52,12 @@ cv::Mat labelIndexMap(const map::SurfelMap& map, const map::RenderedModel& index
 
 /// Per-pixel semantics from masks and their instance ids (0 = ignored):
 /// p_object = max over detections of p (0 outside every mask); instance =
-/// id of the most probable mask among those above the threshold.
+/// id of the most probable mask among those above the threshold. `boxes`,
+/// when the caller has them, are the masks' non-zero bounding boxes (else
+/// computed here): only they are visited.
 map::PixelSemantics pixelSemantics(const std::vector<cv::Mat>& soft_masks, const std::vector<int>& ids,
-                                   double mask_threshold, cv::Size size);
+                                   double mask_threshold, cv::Size size,
+                                   const std::vector<cv::Rect>* boxes = nullptr);
 
 /// PixelSemantics::detected for these per-detection instance ids (0 = none),
 /// sized for the table's ids; never empty. Instances with fewer than
