@@ -116,6 +116,9 @@ void checkMatrixHeader(const fs::path& file, const unsigned char* m, std::size_t
   // The name sub-element follows the dimensions (8-byte aligned): matio
   // allocates its declared size, so it must be a real name's (fuzz_ycb_meta).
   const std::size_t name_at = small_dims ? 32 : 32 + ((dims_bytes + 7) & ~7u);
+  // Every variable holds its name's tag: matio reads it even past the
+  // element's end, from whatever follows (a name of 4 GB, fuzz_ycb_meta).
+  if (name_at + 8 > 8 + element_bytes) throw InputError(file, "MATLAB variable header is truncated");
   if (name_at + 8 > have) return;  // not within the inflated header: matio bounds it by the element's size
   const std::uint32_t name_tag = le32(m + name_at);
   const std::uint32_t name_bytes = name_tag >> 16 ? name_tag >> 16 : le32(m + name_at + 4);

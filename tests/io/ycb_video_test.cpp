@@ -72,6 +72,9 @@ TEST(YcbVideo, ForgedVariableSizesAreRejectedBeforeMatioAllocates) {
       {matFile(136, {6, 8, 6, 0, 5, 8, 3, 3, 1, 0xFFFFFFF0u}, 96), "MATLAB variable has a malformed name"},
       // Second 30-minute run: a sparse-class variable (3.3 GB from its further sizes).
       {matFile(72, {6, 8, 5, 0, 5, 8, 3, 3, 1, 1, 'K', 0}, 40), "MATLAB variable is not a numeric array"},
+      // CI fuzz step, 2026-12-15: a 35-byte variable ending before its name tag; matio
+      // read the tag from the next bytes anyway (a name of 4 GB).
+      {matFile(35, {6, 8, 6, 0, 5, 8, 3, 8, 1, 0xF6FFFFFFu}, 24), "MATLAB variable header is truncated"},
       {"0000: 4d41 5444 hex dump, not a MAT file", "not a little-endian MATLAB v5 file"},
   };
   for (const Case& c : cases) {
