@@ -1,3 +1,21 @@
+# The viewer page's files, compiled in: its own template, style and script, and
+# three.js r111 with its OrbitControls from Debian's libjs-three (docs/viewer.md).
+find_path(INSTAMAP_THREE_DIR three.min.js PATHS /usr/share/javascript/three NO_DEFAULT_PATH)
+if(NOT INSTAMAP_THREE_DIR OR NOT EXISTS "${INSTAMAP_THREE_DIR}/examples/js/controls/OrbitControls.js")
+  message(FATAL_ERROR "three.js not found in /usr/share/javascript/three: install libjs-three (scripts/install-deps.sh)")
+endif()
+set(_assets_dir ${CMAKE_CURRENT_SOURCE_DIR}/report/assets)
+set(_asset_names view.html view.css view.js three.min.js OrbitControls.js)
+set(_asset_files ${_assets_dir}/view.html ${_assets_dir}/view.css ${_assets_dir}/view.js
+    ${INSTAMAP_THREE_DIR}/three.min.js ${INSTAMAP_THREE_DIR}/examples/js/controls/OrbitControls.js)
+# Lists cross the command line joined by "|".
+string(REPLACE ";" "|" _asset_names_arg "${_asset_names}")
+string(REPLACE ";" "|" _asset_files_arg "${_asset_files}")
+add_custom_command(OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/view_assets.cpp
+  COMMAND ${CMAKE_COMMAND} -DOUT=${CMAKE_CURRENT_BINARY_DIR}/view_assets.cpp "-DNAMES=${_asset_names_arg}"
+          "-DFILES=${_asset_files_arg}" -P ${PROJECT_SOURCE_DIR}/cmake/EmbedAssets.cmake
+  DEPENDS ${_asset_files} ${PROJECT_SOURCE_DIR}/cmake/EmbedAssets.cmake
+  COMMENT "Embedding the viewer page's assets" VERBATIM)
 add_library(instamap
   core/camera.cpp
   util/json.cpp
@@ -48,6 +66,10 @@ add_library(instamap
   semantics/geometric_outline.cpp
   semantics/boundary_refinement.cpp
   semantics/instance_export.cpp
+  util/base64.cpp
+  report/map_views.cpp
+  report/view_page.cpp
+  ${CMAKE_CURRENT_BINARY_DIR}/view_assets.cpp
 )
 add_library(instamap::instamap ALIAS instamap)
 target_include_directories(instamap PUBLIC
@@ -64,5 +86,6 @@ target_link_libraries(instamap
 # PCL's ICP templates (Umeyama); only this file instantiates them.
 # The shipped weight model's fallback location (uninstalled builds).
 set_source_files_properties(tracking/rgb_weight.cpp PROPERTIES COMPILE_DEFINITIONS INSTAMAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+set_source_files_properties(${CMAKE_CURRENT_BINARY_DIR}/view_assets.cpp PROPERTIES INCLUDE_DIRECTORIES ${CMAKE_CURRENT_SOURCE_DIR}/report)
 set_source_files_properties(eval/reconstruction_error.cpp PROPERTIES COMPILE_OPTIONS "-Wno-array-bounds")
 set_target_properties(instamap PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})

@@ -81,10 +81,13 @@ int cmdRun(const ArgList& argv) {
   bool overwrite = false;
   std::string detections, detector_model = "under";
   int seed = 1;
+  int report_points = 1000000;
   Args a("run", "Track and map an RGB-D sequence (TUM layout): writes trajectory.txt (flushed per frame),\n"
                 "map.ply, report.json and frame_times.csv into --out. With detections (SEQUENCE/predictions,\n"
                 "or --detections) it also fuses instances and writes instances.json, objects/*.ply,\n"
-                "map_instances.ply and masks/<stem>.png (instance ids reprojected from the final map).");
+                "map_instances.ply and masks/<stem>.png (instance ids reprojected from the final map).\n"
+                "It also writes map_rgb.png (and map_instances.png): the final map from an overview pose, and\n"
+                "report.html: figures, plots and an interactive 3D view in one file (see instamap view).");
   a.positional("SEQUENCE", "sequence folder", &seq_dir, false)
       .option("--out", "DIR", "output folder: new, empty, or an earlier run (with --overwrite)", &out)
       .option("--intrinsics", "fx,fy,cx,cy", "camera intrinsics (overrides camera.txt)", &intrinsics)
@@ -107,6 +110,8 @@ int cmdRun(const ArgList& argv) {
       .option("--seed", "N", "seed of the simulated detector", &seed)
       .option("--detector", "under|bleed|coarse", "error model of the simulated detector (see instamap synth --help)",
               &detector_model)
+      .option("--report-points", "N", "point budget of report.html, the viewer page of the run (0 = no report.html)",
+              &report_points)
       .option("--overwrite", "replace an earlier instamap run in --out (only its own files are removed first)", &overwrite)
       .option("--quiet", "no progress or summary output", &quiet);
   if (!a.parse(argv)) return 0;
@@ -123,6 +128,7 @@ int cmdRun(const ArgList& argv) {
   if (seq_dir.empty()) throw UsageError("missing argument SEQUENCE (see --help)");
   if (out.empty()) throw UsageError("missing --out DIR");
   if (frames < 0) throw UsageError("--frames must be non-negative");
+  if (report_points < 0) throw UsageError("--report-points must be non-negative");
   applyThreads(threads);
   if (no_refine) cfg.semantics.refinement.enabled = false;
 
@@ -207,6 +213,18 @@ int cmdRun(const ArgList& argv) {
   oo.skipped_detection_frames = segmenter ? segmenter->skippedFrames() : 0;
   oo.interrupted = interrupted;
   oo.sequence = seq.dir().string();
+  oo.report_max_points = static_cast<std::size_t>(report_points);
+  // The ground truth, when the sequence has one, gives report.json its ATE; a
+  // broken file does not stop the run (eval ate reports it in full).
+  std::optional<Trajectory> gt;
+  if (std::filesystem::exists(seq.dir() / "groundtruth.txt")) {
+    try {
+      gt = io::readTrajectory(seq.dir() / "groundtruth.txt");
+      oo.ground_truth = &*gt;
+    } catch (const InputError& e) {
+      std::cerr << "instamap run: warning: " << e.what() << " (report.json has no ATE)\n";
+    }
+  }
   const pipeline::RunOutputSummary written = pipeline::writeRunOutputs(out_dir, mapper, report, done, oo);
   folder.finish(interrupted);
   if (!quiet) {

@@ -14,5 +14,6 @@ int cmdEval(const ArgList& args);
 int cmdDemo(const ArgList& args);
 int cmdRun(const ArgList& args);
 int cmdTrainWeight(const ArgList& args);
+int cmdView(const ArgList& args);
 
 }  // namespace instamap::cli

@@ -23,6 +23,7 @@ const Command kCommands[] = {
     {"run", "track and map an RGB-D sequence", instamap::cli::cmdRun},
     {"synth", "render a synthetic RGB-D sequence with ground truth and predictions", instamap::cli::cmdSynth},
     {"eval", "evaluate results: 'eval ate', 'eval rpe', 'eval iou', 'eval recon'", instamap::cli::cmdEval},
+    {"view", "write a run folder's viewer page: the map in 3D, instances, figures (one HTML file)", instamap::cli::cmdView},
     {"train-weight", "train the learned photometric weight on sequences with ground truth", instamap::cli::cmdTrainWeight},
 };
 

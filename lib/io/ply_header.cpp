@@ -190,6 +190,45 @@ std::vector<Eigen::Vector3f> readPlyVertices(std::istream& in, const PlyHeader& 
   return pts;
 }
 
+std::vector<std::vector<float>> readPlyColumns(std::istream& in, const PlyHeader& h, const std::filesystem::path& file,
+                                               const std::vector<std::string>& names) {
+  std::vector<int> index;
+  std::vector<std::vector<float>> cols(names.size());
+  for (std::size_t c = 0; c < names.size(); ++c) {
+    index.push_back(h.find(names[c]));
+    if (index.back() >= 0) cols[c].resize(h.vertices);
+  }
+  std::vector<char> row(h.vertex_record);
+  std::vector<double> vals(h.vertex.size());
+  for (std::size_t i = 0; i < h.vertices; ++i) {
+    if (h.ascii) {
+      for (auto& v : vals) {
+        if (!readAsciiNumber(in, v)) {
+          throw InputError(file, in ? "vertex " + std::to_string(i) + " has a value that is not a number"
+                                    : "truncated vertex data (vertex " + std::to_string(i) + " of " +
+                                          std::to_string(h.vertices) + ")");
+        }
+      }
+    } else {
+      in.read(row.data(), static_cast<std::streamsize>(row.size()));
+      if (!in) {
+        throw InputError(file, "truncated vertex data (vertex " + std::to_string(i) + " of " + std::to_string(h.vertices) + ")");
+      }
+    }
+    for (std::size_t c = 0; c < names.size(); ++c) {
+      const int k = index[c];
+      if (k < 0) continue;
+      const PlyProperty& p = h.vertex[static_cast<std::size_t>(k)];
+      const double v = h.ascii ? vals[static_cast<std::size_t>(k)] : readScalar(row.data() + p.offset, p.type);
+      if (!std::isfinite(v) || std::abs(v) > 3e38) {
+        throw InputError(file, "vertex " + std::to_string(i) + " has a non-finite " + names[c]);
+      }
+      cols[c][i] = static_cast<float>(v);
+    }
+  }
+  return cols;
+}
+
 std::vector<Eigen::Vector3i> readPlyFaces(std::istream& in, const PlyHeader& h, const std::filesystem::path& file) {
   std::vector<Eigen::Vector3i> faces;
   faces.reserve(h.faces);

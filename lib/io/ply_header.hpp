@@ -35,6 +35,12 @@ PlyHeader readPlyHeader(std::istream& in, const std::filesystem::path& file);
 /// Throws InputError for truncated data, unparsable ASCII values and
 /// non-finite coordinates, naming the vertex.
 std::vector<Eigen::Vector3f> readPlyVertices(std::istream& in, const PlyHeader& h, const std::filesystem::path& file);
+/// The values of the named vertex properties, one column per name (converted
+/// to float), for every vertex; a name that is absent gives an empty column.
+/// Throws InputError for truncated data and unparsable ASCII values, naming
+/// the vertex, and for a non-finite value of any returned column.
+std::vector<std::vector<float>> readPlyColumns(std::istream& in, const PlyHeader& h, const std::filesystem::path& file,
+                                               const std::vector<std::string>& names);
 /// The faces (triangles only), each index checked against the vertex count.
 std::vector<Eigen::Vector3i> readPlyFaces(std::istream& in, const PlyHeader& h, const std::filesystem::path& file);
 /// Bytes of one value of a PLY scalar type, 0 for an unknown type.

@@ -1,5 +1,6 @@
 #include "instamap/io/surfel_ply.hpp"
 
+#include <cmath>
 #include <cstring>
 #include <fstream>
 #include <sstream>
@@ -55,6 +56,39 @@ std::vector<Eigen::Vector3f> readPlyPoints(const std::filesystem::path& file) {
   std::ifstream in = util::openInputFile(file);
   const detail::PlyHeader h = detail::readPlyHeader(in, file);
   return detail::readPlyVertices(in, h, file);
+}
+
+SurfelCloud readSurfelPly(const std::filesystem::path& file) {
+  std::ifstream in = util::openInputFile(file);
+  const detail::PlyHeader h = detail::readPlyHeader(in, file);
+  if (h.find("x") < 0 || h.find("y") < 0 || h.find("z") < 0) throw InputError(file, "vertices need x y z");
+  auto cols = detail::readPlyColumns(in, h, file, {"x", "y", "z", "red", "green", "blue", "confidence", "instance", "p_o"});
+  SurfelCloud c;
+  const std::size_t n = h.vertices;
+  c.position.resize(n);
+  for (std::size_t i = 0; i < n; ++i) c.position[i] = {cols[0][i], cols[1][i], cols[2][i]};
+  const bool rgb = !cols[3].empty() && !cols[4].empty() && !cols[5].empty();
+  c.colour.assign(n, {128, 128, 128});
+  for (std::size_t i = 0; rgb && i < n; ++i) {
+    for (int k = 0; k < 3; ++k) {
+      const float v = cols[3 + static_cast<std::size_t>(k)][i];
+      if (!(v >= 0.0f && v <= 255.0f)) throw InputError(file, "vertex " + std::to_string(i) + " has a colour outside 0..255");
+      c.colour[i][static_cast<std::size_t>(k)] = static_cast<std::uint8_t>(v + 0.5f);
+    }
+  }
+  c.confidence = std::move(cols[6]);
+  if (!cols[7].empty()) {
+    c.instance.resize(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      const float v = cols[7][i];
+      if (!(v >= 0.0f && v < 16777216.0f) || v != std::floor(v)) {
+        throw InputError(file, "vertex " + std::to_string(i) + " has an instance that is not a non-negative integer");
+      }
+      c.instance[i] = static_cast<std::int32_t>(v);
+    }
+  }
+  c.p_o = std::move(cols[8]);
+  return c;
 }
 
 }  // namespace instamap::io

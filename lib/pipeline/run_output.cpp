@@ -1,8 +1,11 @@
 #include "instamap/pipeline/run_output.hpp"
 
 #include "instamap/core/error.hpp"
+#include "instamap/eval/trajectory_metrics.hpp"
 #include "instamap/io/image_file.hpp"
 #include "instamap/io/surfel_ply.hpp"
+#include "instamap/report/map_views.hpp"
+#include "instamap/report/view_page.hpp"
 #include "instamap/semantics/instance_export.hpp"
 #include "instamap/util/json.hpp"
 
@@ -33,6 +36,48 @@ std::vector<int> writeInstanceOutputs(const std::filesystem::path& out, const Ma
   return ids;
 }
 
+json::Value vec3Json(const Eigen::Vector3f& v) {
+  return json::Array{static_cast<double>(v.x()), static_cast<double>(v.y()), static_cast<double>(v.z())};
+}
+
+/// map_rgb.png (and with semantics map_instances.png) from an overview pose;
+/// the camera and the pose for report.json.
+void writeMapViews(const std::filesystem::path& dir, const Mapper& mapper, const std::vector<RunFrame>& frames,
+                   const std::vector<int>* output_ids, json::Value& rep) {
+  const auto& m = mapper.map();
+  std::vector<Eigen::Vector3f> pts;
+  pts.reserve(m.size());
+  for (std::size_t i = 0; i < m.slots(); ++i)
+    if (m.alive[i]) pts.push_back(m.position[i]);
+  std::vector<Pose> cams;
+  cams.reserve(frames.size());
+  for (const auto& f : frames) cams.push_back(f.pose);
+  const Intrinsics& K = mapper.renderer().intrinsics();
+  const int w = mapper.renderer().width(), h = mapper.renderer().height();
+  const report::ViewPoint vp = report::overviewViewPoint(pts, cams, K, w, h);
+  const semantics::OutputInstances shown = output_ids ? semantics::OutputInstances(*output_ids) : semantics::OutputInstances::all();
+  const report::MapViews views = report::renderMapViews(m, shown, K, w, h, vp.camera_to_world, mapper.frames());
+  io::writeImage(dir / "map_rgb.png", views.rgb);
+  if (output_ids) io::writeImage(dir / "map_instances.png", views.instances);
+  json::Value cam;
+  cam.set("fx", K.fx);
+  cam.set("fy", K.fy);
+  cam.set("cx", K.cx);
+  cam.set("cy", K.cy);
+  cam.set("width", w);
+  cam.set("height", h);
+  rep.set("camera", cam);
+  json::Value view;
+  view.set("eye", vec3Json(vp.eye));
+  view.set("target", vec3Json(vp.target));
+  view.set("up", vec3Json(vp.up));
+  json::Array pose;
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) pose.emplace_back(vp.camera_to_world.matrix()(r, c));
+  view.set("camera_to_world", pose);
+  rep.set("overview_view", view);
+}
+
 }  // namespace
 
 RunOutputSummary writeRunOutputs(const std::filesystem::path& dir, const Mapper& mapper, const RunReport& report,
@@ -41,8 +86,9 @@ RunOutputSummary writeRunOutputs(const std::filesystem::path& dir, const Mapper&
   summary.surfels_written = io::writeSurfelPly(dir / "map.ply", mapper.map());
   json::Value rep = report.toJson(mapper, options.interrupted);
   if (!options.sequence.empty()) rep.set("sequence", options.sequence);
+  std::vector<int> ids;
   if (options.semantic) {
-    const std::vector<int> ids = writeInstanceOutputs(dir, mapper);
+    ids = writeInstanceOutputs(dir, mapper);
     summary.objects = ids.size();
     if (options.masks) {
       makeDir(dir / "masks");
@@ -55,8 +101,31 @@ RunOutputSummary writeRunOutputs(const std::filesystem::path& dir, const Mapper&
     }
     rep.set("semantics", report.semanticsJson(mapper, options.skipped_detection_frames));
   }
+  writeMapViews(dir, mapper, frames, options.semantic ? &ids : nullptr, rep);
+  if (options.ground_truth != nullptr) {
+    Trajectory est;
+    for (const auto& f : frames) est.push_back({f.timestamp, f.pose});
+    json::Value ate;
+    try {
+      const eval::AteResult a = eval::computeAte(*options.ground_truth, est);
+      ate.set("rmse", a.rmse);
+      ate.set("mean", a.mean);
+      ate.set("max", a.max);
+      ate.set("pairs", a.pairs);
+      ate.set("trajectory", "trajectory.txt");
+    } catch (const std::exception& e) {
+      ate.set("error", e.what());  // e.g. too few frames matched in time
+    }
+    rep.set("ate", ate);
+  }
   report.writeFrameTimes(dir / "frame_times.csv");
   json::writeFile(dir / "report.json", rep);
+  if (options.report_max_points > 0) {
+    report::ViewPageConfig vc;
+    vc.max_points = options.report_max_points;
+    vc.require_finished = false;  // the folder is marked complete after this
+    report::writeViewPage(dir, dir / "report.html", vc);
+  }
   return summary;
 }
 

@@ -75,6 +75,13 @@ Eigen::Vector3f instanceColour(int id) {
   return 40.0f + 215.0f * c.array();
 }
 
+std::array<std::uint8_t, 3> instanceColourRgb8(int id) {
+  const Eigen::Vector3f c = instanceColour(id);
+  std::array<std::uint8_t, 3> b{};
+  for (int k = 0; k < 3; ++k) b[static_cast<std::size_t>(k)] = static_cast<std::uint8_t>(std::clamp(c[k], 0.0f, 255.0f) + 0.5f);
+  return b;
+}
+
 std::string objectFileName(const InstanceSummary& s) {
   std::string name = s.class_name;
   for (char& ch : name)

@@ -1,5 +1,6 @@
 // libFuzzer target: the PLY readers (ASCII and binary little-endian), both the
-// mesh reader (ground-truth models) and the point reader (objects/*.ply).
+// mesh reader (ground-truth models), the point reader (objects/*.ply) and the
+// surfel reader (map.ply, read by instamap view).
 #include "fuzz_support.hpp"
 #include "instamap/core/error.hpp"
 #include "instamap/io/ply.hpp"
@@ -18,6 +19,15 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     const auto pts = instamap::io::readPlyPoints(file);
     for (const auto& p : pts)
       if (!p.allFinite()) __builtin_trap();
+  } catch (const instamap::InputError&) {
+  }
+  try {
+    const auto c = instamap::io::readSurfelPly(file);
+    if (c.colour.size() != c.size() || (!c.instance.empty() && c.instance.size() != c.size())) __builtin_trap();
+    for (const auto& p : c.position)
+      if (!p.allFinite()) __builtin_trap();
+    for (const auto v : c.instance)
+      if (v < 0) __builtin_trap();
   } catch (const instamap::InputError&) {
   }
   return 0;

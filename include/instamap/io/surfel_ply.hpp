@@ -1,6 +1,8 @@
 #pragma once
 /// Binary PLY of a surfel map, readable by PCL, MeshLab and CloudCompare:
 /// x y z nx ny nz red green blue radius confidence instance p_o.
+#include <array>
+#include <cstdint>
 #include <filesystem>
 #include <functional>
 #include <vector>
@@ -20,5 +22,21 @@ std::size_t writeSurfelPly(const std::filesystem::path& file, const map::SurfelM
 /// uchar, char, short, ushort, int, uint vertex properties; x y z required).
 /// Throws InputError naming the file.
 std::vector<Eigen::Vector3f> readPlyPoints(const std::filesystem::path& file);
+
+/// A surfel PLY read back (structure of arrays, one entry per vertex).
+struct SurfelCloud {
+  std::vector<Eigen::Vector3f> position;
+  std::vector<std::array<std::uint8_t, 3>> colour;  ///< RGB; grey when the file has none
+  std::vector<float> confidence;                    ///< empty when the file has none
+  std::vector<std::int32_t> instance;               ///< object instance, 0 = background; empty when absent
+  std::vector<float> p_o;                           ///< non-background probability; empty when absent
+  std::size_t size() const { return position.size(); }
+};
+
+/// Reads a PLY written by writeSurfelPly (or any point PLY with x y z; red
+/// green blue, confidence, instance and p_o are read when present). Throws
+/// InputError naming the file: bad header, truncated data, non-finite values,
+/// colours outside 0..255, instances that are not non-negative integers.
+SurfelCloud readSurfelPly(const std::filesystem::path& file);
 
 }  // namespace instamap::io

@@ -3,6 +3,8 @@
 /// per-object surfel clouds, instance colours, and instance masks rendered
 /// from the final map (the paper's "2D masks obtained by reprojecting the
 /// reconstructed 3D model").
+#include <array>
+#include <cstdint>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -37,6 +39,8 @@ json::Value instancesToJson(const std::vector<InstanceSummary>& summaries, const
 
 /// A distinct, deterministic RGB colour (0..255) per instance id; grey for 0.
 Eigen::Vector3f instanceColour(int id);
+/// instanceColour rounded to bytes, as map_instances.ply stores it.
+std::array<std::uint8_t, 3> instanceColourRgb8(int id);
 
 /// File name of an object's cloud: "<id>_<class>.ply" (class sanitised).
 std::string objectFileName(const InstanceSummary& s);
