@@ -9,6 +9,8 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   python3-torchvision  # tests of scripts/export_maskrcnn.py
   python3-dev python3-numpy pybind11-dev python3-pybind11 python3-pytest  # the Python API and its tests
+  libjs-three  # three.js r111, compiled into the viewer page (docs/viewer.md)
+  chromium     # the viewer page's browser tests (label browser)
 )
 missing=()
 for p in "${packages[@]}"; do

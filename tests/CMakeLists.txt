@@ -30,6 +30,15 @@ instamap_test(test_semantics LABELS unit SOURCES
   semantics/instance_association_test.cpp semantics/instance_table_test.cpp semantics/instance_extent_test.cpp semantics/geometric_outline_test.cpp semantics/instance_fusion_test.cpp
   semantics/boundary_refinement_test.cpp semantics/segmenter_test.cpp)
 instamap_test(test_pipeline LABELS unit SOURCES pipeline/mapper_test.cpp)
+instamap_test(test_report LABELS unit SOURCES report/view_page_test.cpp report/map_views_test.cpp)
+# The viewer page in headless Chromium (docs/viewer.md): label "browser".
+find_program(INSTAMAP_CHROMIUM NAMES chromium chromium-browser)
+if(NOT INSTAMAP_CHROMIUM)
+  set(INSTAMAP_CHROMIUM "")
+endif()
+instamap_test(test_browser LABELS browser SOURCES report/browser_test.cpp)
+target_compile_definitions(test_browser PRIVATE INSTAMAP_CLI="$<TARGET_FILE:instamap_cli>"
+                           INSTAMAP_CHROMIUM="${INSTAMAP_CHROMIUM}")
 # Interoperability with PCL (its headers compile slowly: one small binary).
 instamap_test(test_pcl_interop LABELS unit SOURCES io/pcl_ply_test.cpp)
 target_include_directories(test_pcl_interop SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})

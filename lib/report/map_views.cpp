@@ -85,7 +85,33 @@ ViewPoint overviewViewPoint(const std::vector<Eigen::Vector3f>& points, const st
   const Eigen::Vector3f dir = (std::cos(el) * side + std::sin(el) * v.up).normalized();
   const float half_fov = std::min(std::atan(0.5f * static_cast<float>(width) / static_cast<float>(K.fx)),
                                   std::atan(0.5f * static_cast<float>(height) / static_cast<float>(K.fy)));
-  const float dist = static_cast<float>(config.margin) * radius / std::sin(half_fov);
+  // The bounding sphere always fits; come closer while every point of the
+  // trimmed box (a subsample) still projects inside the image.
+  const float far_dist = radius / std::sin(half_fov);
+  std::vector<Eigen::Vector3f> sample;
+  const std::size_t stride = std::max<std::size_t>(1, points.size() / 20000);
+  for (std::size_t i = 0; i < points.size(); i += stride) {
+    const Eigen::Vector3f& p = points[i];
+    if ((p.array() >= v.box_min.array()).all() && (p.array() <= v.box_max.array()).all()) sample.push_back(p);
+  }
+  auto fits = [&](float dist) {
+    const Pose pose = lookAt(v.target + dist * dir, v.target, v.up);
+    const Eigen::Matrix3f Rt = pose.linear().transpose().cast<float>();
+    const Eigen::Vector3f t = pose.translation().cast<float>();
+    for (const auto& p : sample) {
+      const Eigen::Vector3f c = Rt * (p - t);
+      if (c.z() <= 0.01f) return false;
+      const double u = K.fx * static_cast<double>(c.x() / c.z()) + K.cx, w = K.fy * static_cast<double>(c.y() / c.z()) + K.cy;
+      if (u < 0 || u >= width || w < 0 || w >= height) return false;
+    }
+    return true;
+  };
+  float lo = 0.1f * far_dist, hi = far_dist;
+  for (int it = 0; it < 24; ++it) {
+    const float mid = 0.5f * (lo + hi);
+    (fits(mid) ? hi : lo) = mid;
+  }
+  const float dist = static_cast<float>(config.margin) * hi;
   v.eye = v.target + dist * dir;
   v.camera_to_world = lookAt(v.eye, v.target, v.up);
   return v;

@@ -57,6 +57,16 @@ cli_test(run_print_config EXIT 0 STDOUT "\"tracker\": \\{" CMD run --print-confi
 cli_test(run_describe_config EXIT 0 STDOUT "tracker.icp_max_distance" CMD run --describe-config)
 cli_test(run_small EXIT 0 STDOUT "frames 5 \\(lost 0\\)" FIXTURES synth SETUP ran
          CMD run ${W}/seq --out ${W}/run --threads 2)
+cli_test(help_view EXIT 0 STDOUT "usage: instamap view" CMD view --help)
+cli_test(view_missing EXIT 1 STDERR "nothere: run folder not found" CMD view ${W}/nothere)
+cli_test(view_bad_budget EXIT 2 STDERR "--max-points must be at least 1" CMD view ${W}/run --max-points 0)
+cli_test(view_small EXIT 0 STDOUT "wrote .*view.html: [0-9]+ of [0-9]+ points, [0-9]+ instances" FIXTURES ran
+         CMD view ${W}/run --out ${W}/view.html)
+cli_test(view_keeps_other_files EXIT 1 STDERR "trajectory.txt: exists and is not a page instamap wrote" FIXTURES ran
+         CMD view ${W}/run --out ${W}/run/trajectory.txt)
+cli_test(view_a_sequence EXIT 1 STDERR "seq: holds an instamap 'sequence' output, not a 'run' output" FIXTURES synth
+         CMD view ${W}/seq --out ${W}/seqview.html)
+cli_test(view_no_map EXIT 1 STDERR "rgb/map.ply: file not found" FIXTURES synth CMD view ${W}/seq/rgb --out ${W}/rgbview.html)
 cli_test(run_ate EXIT 0 STDOUT "ATE RMSE: 0\\.00[0-9]+ m \\(5 pairs\\)" FIXTURES ran
          CMD eval ate ${W}/seq/groundtruth.txt ${W}/run/trajectory.txt)
 cli_test(run_missing_sequence EXIT 1 STDERR "nowhere: sequence folder not found" CMD run ${W}/nowhere --out ${W}/x)
