@@ -17,7 +17,7 @@ int cmdDemo(const ArgList& argv) {
   int frames = 300;
   Args a("demo", "The main job on the built-in scene: synthesise it (kinect noise), map it with\n"
                  "'instamap run', evaluate the trajectory against the ground truth, print a summary\n"
-                 "and write the trajectory plot.");
+                 "and write the trajectory plot; the run folder's report.html shows the map in 3D.");
   a.option("--work", "DIR", "work folder: new, empty, or an earlier demo's (which is replaced)", &work)
       .option("--frames", "N", "number of frames", &frames);
   if (!a.parse(argv)) return 0;
@@ -50,6 +50,7 @@ int cmdDemo(const ArgList& argv) {
   std::printf("  %-28s %.1f ms\n", "median tracking + fusion", t.at("track_plus_fuse").at("median").asNumber());
   std::printf("  %-28s %s\n", "outputs", out.string().c_str());
   std::printf("  %-28s %s\n", "trajectory plot", (dir / "trajectory.png").string().c_str());
+  std::printf("  %-28s %s (open it in a browser)\n", "report and 3D view", (out / "report.html").string().c_str());
   return 0;
 }
 

@@ -3,9 +3,11 @@
 // instamap-points (base64 of the binary point blocks written by
 // lib/report/view_page.cpp). URL hash options: mode=rgb|instance|class|p_o|
 // confidence|stable, bg=0|1, traj=0|1, frustum=0|1, size=N, select=ID,
-// page=report (the report part alone, e.g. to print it).
+// page=report (the report part alone, e.g. to print it), bench=N (render N
+// frames while orbiting and log the time per frame).
 (function () {
   'use strict';
+  var startTime = performance.now();
 
   var statusEl = document.getElementById('status');
   function showError(msg) {
@@ -91,6 +93,26 @@
   background.frustumCulled = false;
   objects.frustumCulled = false;
   scene.add(background);
+  // While the camera moves, a subset (every k-th point, at most ~250 k) is
+  // drawn instead, so that the view follows the mouse even without a GPU
+  // (software WebGL); the whole map is drawn again once it stops.
+  var LOD_POINTS = 250000, lodStride = Math.max(1, Math.ceil(n / LOD_POINTS));
+  function lodOf(start, count) {
+    if (lodStride === 1 || count === 0) return null;
+    var idx = new Uint32Array(Math.ceil(count / lodStride)), q = 0;
+    for (var j = start; j < start + count; j += lodStride) idx[q++] = j;
+    var g = new THREE.BufferGeometry();
+    g.setAttribute('position', positionAttr);
+    g.setAttribute('color', colourAttr);
+    g.setIndex(new THREE.BufferAttribute(idx, 1));
+    var p = new THREE.Points(g, material);
+    p.visible = false;
+    p.frustumCulled = false;
+    scene.add(p);
+    return p;
+  }
+  var backgroundLod = lodOf(0, nb), objectsLod = lodOf(nb, n - nb);
+  var moving = false, settle = null;
   scene.add(objects);
 
   var trajectories = new THREE.Group();
@@ -194,6 +216,7 @@
     var t1 = new THREE.Vector3(target[0], target[1], target[2]);
     var e1 = t1.clone().add(dir.multiplyScalar(distance));
     flight = { e0: camera.position.clone(), t0: controls.target.clone(), e1: e1, t1: t1, start: performance.now() };
+    setMoving(true);
     requestAnimationFrame(animate);
   }
   function animate(now) {
@@ -204,7 +227,12 @@
     controls.target.lerpVectors(flight.t0, flight.t1, s);
     controls.update();
     render();
-    if (s < 1) requestAnimationFrame(animate); else flight = null;
+    if (s < 1) {
+      requestAnimationFrame(animate);
+    } else {
+      flight = null;
+      setMoving(false);
+    }
   }
   function resize() {
     var w = Math.max(1, container.clientWidth), h = Math.max(1, container.clientHeight);
@@ -213,8 +241,23 @@
     camera.updateProjectionMatrix();
     render();
   }
-  function render() { renderer.render(scene, camera); }
+  function render() {
+    var showBackground = bgEl.checked;
+    background.visible = showBackground && !(moving && backgroundLod);
+    objects.visible = !(moving && objectsLod);
+    if (backgroundLod) backgroundLod.visible = showBackground && moving;
+    if (objectsLod) objectsLod.visible = moving;
+    renderer.render(scene, camera);
+  }
+  function setMoving(on) {
+    if (settle) clearTimeout(settle);
+    settle = null;
+    if (on) { moving = true; return; }
+    settle = setTimeout(function () { moving = false; settle = null; render(); }, 150);
+  }
   controls.addEventListener('change', render);
+  controls.addEventListener('start', function () { setMoving(true); });
+  controls.addEventListener('end', function () { setMoving(false); });
   window.addEventListener('resize', resize);
 
   // ---- panel --------------------------------------------------------------
@@ -386,7 +429,6 @@
   if (opts.frustum === '0') frEl.checked = false;
   if (opts.size) sizeEl.value = opts.size;
   function applyToggles() {
-    background.visible = bgEl.checked;
     trajectories.visible = trEl.checked;
     frustum.visible = frEl.checked;
     material.size = Number(sizeEl.value);
@@ -409,5 +451,29 @@
     ', ' + meta.instances.length + ' instances' + (rep.interrupted ? ' - run interrupted' : '');
   if (opts.page === 'report') document.getElementById('app').style.display = 'none';
   document.body.setAttribute('data-ready', '1');
-  console.log('instamap-view: ready, ' + n + ' points, ' + meta.instances.length + ' instances, mode ' + modeEl.value);
+  var readyMs = Math.round(performance.now() - startTime), sinceNavigation = Math.round(performance.now());
+  var benchNote = '';
+  if (opts.bench) {  // frames while orbiting: ms per rendered frame (reading a pixel back waits for it)
+    var gl = renderer.getContext(), frames = Math.max(1, Number(opts.bench) || 20), pixel = new Uint8Array(4);
+    var timeFrames = function () {
+      render();  // warm-up: uploads and shader compilation
+      gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, pixel);
+      var t0 = performance.now();
+      for (var b = 0; b < frames; b++) {
+        var offset = camera.position.clone().sub(controls.target).applyAxisAngle(camera.up, 2 * Math.PI / frames);
+        camera.position.copy(controls.target).add(offset);
+        camera.lookAt(controls.target);
+        render();
+        gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, pixel);
+      }
+      return ((performance.now() - t0) / frames).toFixed(1);
+    };
+    benchNote = ', ' + timeFrames() + ' ms per frame';
+    moving = true;
+    benchNote += ', ' + timeFrames() + ' ms per frame while moving (every ' + lodStride + ' th point), over ' + frames;
+    moving = false;
+    resetView();
+  }
+  console.log('instamap-view: ready, ' + n + ' points, ' + meta.instances.length + ' instances, mode ' + modeEl.value +
+    ', ' + readyMs + ' ms' + (opts.bench ? ' (' + sinceNavigation + ' ms after navigation start)' : '') + benchNote);
 })();
