@@ -7,7 +7,7 @@
 #include <csignal>
 #include <fstream>
 #include <map>
-#include <regex>
+#include <sstream>
 #include <set>
 #include <thread>
 
@@ -78,13 +78,16 @@ PageView openPage(const fs::path& work, const fs::path& page, const std::string&
   EXPECT_EQ(run(args, log), 0) << test::readText(log);
   PageView v;
   const std::string out = test::readText(log);
-  const std::regex console_line(R"re(INFO:CONSOLE[^\]]*\] "(.*)", source:)re");
+  // Console lines: [...:INFO:CONSOLE:N] "message", source: URL (N)
   std::istringstream lines(out);
   for (std::string line; std::getline(lines, line);) {
-    std::smatch m;
-    if (!std::regex_search(line, m, console_line)) continue;
-    if (m[1].str().find("GL Driver Message") != std::string::npos) continue;  // swiftshader's performance notes
-    v.console.push_back(m[1].str());
+    const std::size_t tag = line.find("INFO:CONSOLE");
+    if (tag == std::string::npos) continue;
+    const std::size_t open = line.find("] \"", tag), close = line.rfind("\", source:");
+    if (open == std::string::npos || close == std::string::npos || close < open + 3) continue;
+    const std::string message = line.substr(open + 3, close - open - 3);
+    if (message.find("GL Driver Message") != std::string::npos) continue;  // swiftshader's performance notes
+    v.console.push_back(message);
   }
   if (dump_dom) {
     v.dom = out;
