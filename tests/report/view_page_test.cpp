@@ -26,11 +26,12 @@ std::string decodeBase64(const std::string& s) {
     return c == '+' ? 62 : c == '/' ? 63 : -1;
   };
   std::string out;
-  int bits = 0, acc = 0;
+  int bits = 0;
+  std::uint32_t acc = 0;  // the bits not yet output (at most 14)
   for (char c : s) {
     const int v = val(c);
     if (v < 0) continue;
-    acc = (acc << 6) | v;
+    acc = ((acc << 6) | static_cast<std::uint32_t>(v)) & 0xFFFFu;
     bits += 6;
     if (bits >= 8) {
       bits -= 8;
