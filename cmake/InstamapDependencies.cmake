@@ -1,7 +1,7 @@
 # All third-party discovery lives here. Every package is a Debian 12 package
 # (scripts/install-deps.sh installs them).
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
-find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs features2d calib3d)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(Threads REQUIRED)
 find_package(PCL 1.10 REQUIRED COMPONENTS common io kdtree registration)

@@ -69,6 +69,8 @@ add_library(instamap
   util/base64.cpp
   report/map_views.cpp
   report/view_page.cpp
+  loop/fern_database.cpp
+  loop/relocaliser.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/view_assets.cpp
 )
 add_library(instamap::instamap ALIAS instamap)
@@ -77,7 +79,8 @@ target_include_directories(instamap PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(instamap
   PUBLIC Eigen3::Eigen opencv_core opencv_imgproc opencv_imgcodecs
-  PRIVATE OpenMP::OpenMP_CXX Threads::Threads $<BUILD_INTERFACE:instamap_strict_options>
+  PRIVATE opencv_features2d opencv_calib3d  # relocalisation: ORB features, PnP RANSAC
+          OpenMP::OpenMP_CXX Threads::Threads $<BUILD_INTERFACE:instamap_strict_options>
           # PCL (kd-tree, ICP) is private: only the reconstruction evaluation uses it.
           pcl_common pcl_kdtree pcl_registration
           # matio reads YCB-Video's meta.mat.

@@ -30,6 +30,7 @@ instamap_test(test_semantics LABELS unit SOURCES
   semantics/instance_association_test.cpp semantics/instance_table_test.cpp semantics/instance_extent_test.cpp semantics/geometric_outline_test.cpp semantics/instance_fusion_test.cpp
   semantics/boundary_refinement_test.cpp semantics/segmenter_test.cpp)
 instamap_test(test_pipeline LABELS unit SOURCES pipeline/mapper_test.cpp)
+instamap_test(test_loop LABELS unit SOURCES loop/relocalisation_test.cpp)
 instamap_test(test_report LABELS unit SOURCES report/view_page_test.cpp report/map_views_test.cpp)
 # The viewer page in headless Chromium (docs/viewer.md): label "browser".
 find_program(INSTAMAP_CHROMIUM NAMES chromium chromium-browser)

@@ -147,6 +147,36 @@ void visitAll(Visitor& v, MapperConfig& c) {
   v.field("refine_window", b.window, "n: frames per decision (1..254)", {1, 254});
   v.field("refine_sigma", b.sigma, "sigma_object: theta needed at the end of the window to assign the surfel", {0, 254});
   v.field("refine_assign_radius_px", b.assign_radius_px, "search radius (pixels) for the closest instance at assignment", {0, 64});
+
+  v.section("relocalisation");
+  auto& rl = c.relocalisation;
+  v.field("enabled", rl.enabled, "after a lost frame, find the camera again from keyframes (ferns, ORB + PnP, then tracking); "
+          "false: keep tracking from the constant-velocity guess");
+  v.field("ferns", rl.ferns.ferns, "randomized ferns per keyframe code (Glocker et al.)", {1, 100000});
+  v.field("fern_width", rl.ferns.width, "width of the downsampled image the ferns test", {4, 640});
+  v.field("fern_height", rl.ferns.height, "height of the downsampled image the ferns test", {3, 480});
+  v.field("fern_min_depth", rl.ferns.min_depth, "metres; lowest depth threshold of a fern", {0, 20});
+  v.field("fern_max_depth", rl.ferns.max_depth, "metres; highest depth threshold of a fern", {0, 50, true});
+  v.field("fern_seed", rl.ferns.seed, "seed of the fern positions and thresholds", {0, 2147483647});
+  v.field("new_keyframe_dissimilarity", rl.new_keyframe_dissimilarity,
+          "a tracked frame becomes a keyframe when its fern code differs this much from every keyframe's", {0, 1});
+  v.field("candidates", rl.candidates, "nearest keyframes (by fern code) tried for a lost frame", {1, 100});
+  v.field("max_features", rl.max_features, "ORB features per keyframe and per lost frame", {50, 10000});
+  v.field("match_ratio", rl.match_ratio, "ratio test of feature matches (best / second best distance)", {0, 1, true});
+  v.field("min_pnp_inliers", rl.min_pnp_inliers, "matches that must agree with a PnP pose for it to be tried", {6, 10000});
+  v.field("pnp_reprojection_px", rl.pnp_reprojection_px, "PnP RANSAC inlier threshold (pixels)", {0, 100, true});
+  v.field("history", rl.history, "acceptance: tracked frames whose median ICP residual and pair share are the reference", {3, 10000});
+  v.field("max_rmse_ratio", rl.max_rmse_ratio,
+          "acceptance: largest ICP RMSE over the reference's (a tracked frame failing two of the three ratios is lost)",
+          {1, 100});
+  v.field("max_rgb_ratio", rl.max_rgb_ratio,
+          "acceptance: largest photometric RMSE over the reference's (a tracked frame failing two of the three ratios is lost)",
+          {1, 100});
+  v.field("min_inlier_ratio", rl.min_inlier_ratio,
+          "acceptance: smallest share of ICP pairs over the reference's (a tracked frame failing two of the three ratios is lost)",
+          {0, 1});
+  v.field("max_icp_rmse", rl.max_icp_rmse, "acceptance: largest point-to-plane RMSE (metres) of a registration, whatever the reference",
+          {0, 1, true});
 }
 
 struct Writer : Visitor {
@@ -281,6 +311,8 @@ void validateConfig(const MapperConfig& config, const std::string& source) {
     if (!ok) throw InputError(source + ": " + what);
   };
   need(c.preprocess.min_depth < c.preprocess.max_depth, "preprocess.min_depth must be less than preprocess.max_depth");
+  need(c.relocalisation.ferns.min_depth < c.relocalisation.ferns.max_depth,
+       "relocalisation.fern_min_depth must be less than relocalisation.fern_max_depth");
   need(c.render.near < c.render.far, "render.near must be less than render.far");
   need(c.semantics.refinement.p_low < c.semantics.refinement.p_high,
        "semantics.refine_p_low must be less than semantics.refine_p_high");

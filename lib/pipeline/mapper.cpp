@@ -38,7 +38,15 @@ Mapper::Mapper(const MapperConfig& config, const CameraModel& camera, int width,
       fusion_(config.fusion),
       rgb_weight_(std::move(rgb_weight)),
       instance_fusion_(config.semantics.association),
-      refiner_(config.semantics.refinement) {}
+      refiner_(config.semantics.refinement),
+      relocaliser_(config.relocalisation, camera.K),
+      history_(config.relocalisation.history),
+      reloc_tracker_([&] {
+        tracking::TrackerConfig t = config.tracker;
+        t.max_translation = 1e9;
+        t.max_rotation_deg = 1e9;
+        return t;
+      }()) {}
 
 FrameResult Mapper::process(const cv::Mat& rgb, const cv::Mat& depth, std::optional<double> predicted_weight) {
   return process(rgb, depth, predicted_weight, nullptr);
@@ -60,7 +68,52 @@ FrameResult Mapper::process(const cv::Mat& rgb, const cv::Mat& depth, std::optio
   const auto t1 = Clock::now();
   r.times.preprocess = ms(t0, t1);  // including the weight's image features
 
-  if (frame_ > 0) {
+  const bool relocalise = config_.relocalisation.enabled;
+  std::optional<loop::FernCode> code;  // this frame's fern code, computed once when needed
+  auto fernCode = [&]() -> const loop::FernCode& {
+    if (!code) code = relocaliser_.encode(frame.colour, frame.raw_depth);
+    return *code;
+  };
+  double loop_ms = 0.0;
+  const std::size_t valid = static_cast<std::size_t>(cv::countNonZero(frame.levels[0].depth));
+  if (frame_ > 0 && lost_since_ >= 0) {
+    // Relocalisation: register the frame to the map from the poses its
+    // nearest keyframes' features give, and from the last tracked pose.
+    const auto l0 = Clock::now();
+    std::vector<loop::Relocaliser::Candidate> guesses = relocaliser_.candidates(fernCode(), frame.colour, frame.raw_depth);
+    loop::Relocaliser::Candidate last;
+    last.pose = pose_;
+    guesses.push_back(last);
+    std::string why = "no registration passed";
+    int best = -1;
+    tracking::TrackResult best_track;
+    for (std::size_t g = 0; g < guesses.size(); ++g) {
+      const map::RenderedModel model = renderer_.render(map_, guesses[g].pose, map::SurfelFilter::All, frame_, true);
+      const tracking::TrackResult t = reloc_tracker_.track(frame, model, guesses[g].pose, r.w_rgb);
+      const std::string problem = loop::registrationProblem(t, valid, history_, config_.relocalisation, true);
+      if (!problem.empty()) {
+        if (g == 0) why = problem;
+        continue;
+      }
+      if (best < 0 || t.icp_inliers > best_track.icp_inliers) {
+        best = static_cast<int>(g);
+        best_track = t;
+      }
+    }
+    r.track = best >= 0 ? best_track : tracking::TrackResult{};
+    if (best >= 0) {
+      pose_ = orthonormalized(best_track.pose);
+      motion_ = Pose::Identity();
+      history_.add(best_track, valid);
+      r.relocalised_after = lost_since_;
+      r.relocalised_keyframe = guesses[static_cast<std::size_t>(best)].keyframe;
+      lost_since_ = -1;
+    } else {
+      r.lost = true;
+      r.lost_reason = "relocalising: " + why;
+    }
+    loop_ms = ms(l0, Clock::now());
+  } else if (frame_ > 0) {
     // Model prediction at the last pose (stable, active surfels).
     map::RenderedModel model = renderer_.render(map_, pose_, map::SurfelFilter::StableActive, frame_, true);
     if (coverage(model) < config_.pipeline.min_stable_coverage) {
@@ -73,11 +126,29 @@ FrameResult Mapper::process(const cv::Mat& rgb, const cv::Mat& depth, std::optio
     r.track = tracker_.track(frame, model, guess, r.w_rgb);
     r.lost = r.track.lost;
     r.lost_reason = r.track.reason;
+    if (relocalise && !r.lost) {
+      // A frame tracked to a wrong pose (e.g. after a gap) is lost too.
+      const std::string problem = loop::registrationProblem(r.track, valid, history_, config_.relocalisation, false);
+      if (!problem.empty()) {
+        r.lost = true;
+        r.lost_reason = problem;
+      } else {
+        history_.add(r.track, valid);
+      }
+    }
     const auto t3 = Clock::now();
     r.times.track = ms(t2, t3);
     const Pose next = r.track.pose;
-    if (!r.lost) motion_ = orthonormalized(pose_.inverse() * next);
-    pose_ = orthonormalized(next);
+    if (!r.lost) {
+      motion_ = orthonormalized(pose_.inverse() * next);
+      pose_ = orthonormalized(next);
+    } else if (relocalise) {
+      // Keep the last tracked pose (the guess would fly on) and relocalise from the next frame.
+      lost_since_ = frame_;
+      motion_ = Pose::Identity();
+    } else {
+      pose_ = orthonormalized(next);
+    }
   }
   r.pose = pose_;
   const auto t4 = Clock::now();
@@ -130,7 +201,16 @@ FrameResult Mapper::process(const cv::Mat& rgb, const cv::Mat& depth, std::optio
   const auto t5 = Clock::now();
   r.times.semantics = semantics_ms;
   r.times.fuse = ms(t4, t5) - semantics_ms;
-  r.times.total = ms(t0, t5);
+  if (relocalise && !r.lost) {
+    // A tracked frame unlike every keyframe becomes one.
+    const auto k0 = Clock::now();
+    r.keyframe = relocaliser_.offerKeyframe(fernCode(), frame.colour, frame.raw_depth, pose_, frame_);
+    relocaliser_.rememberTrackedFrame(frame.colour, frame.raw_depth, pose_, frame_);
+    loop_ms += ms(k0, Clock::now());
+  }
+  r.times.loop = loop_ms;
+  const auto t6 = Clock::now();
+  r.times.total = ms(t0, t6);
   ++frame_;
   return r;
 }

@@ -21,6 +21,7 @@ void RunReport::add(const FrameResult& r) {
   times_.push_back(r.times);
   w_rgb_.push_back(r.w_rgb);
   if (r.lost) lost_.emplace_back(r.index, r.lost_reason);
+  if (r.relocalised_after >= 0) relocalisations_.push_back({r.relocalised_after, r.index, r.relocalised_keyframe});
   if (r.predicted_from_unstable) ++fallback_predictions_;
   detections_ += static_cast<std::size_t>(r.semantics.detections);
   matched_ += static_cast<std::size_t>(r.semantics.matched);
@@ -85,11 +86,11 @@ double RunReport::totalSeconds() const {
 void RunReport::writeFrameTimes(const std::filesystem::path& csv) const {
   util::AtomicFile file(csv);
   std::ostream& out = file.stream();
-  out << "frame,preprocess_ms,predict_ms,track_ms,fuse_ms,semantics_ms,total_ms,w_rgb\n";
+  out << "frame,preprocess_ms,predict_ms,track_ms,fuse_ms,semantics_ms,loop_ms,total_ms,w_rgb\n";
   for (std::size_t i = 0; i < times_.size(); ++i) {
     const auto& t = times_[i];
     out << i << ',' << t.preprocess << ',' << t.predict << ',' << t.track << ',' << t.fuse << ',' << t.semantics << ','
-        << t.total << ',' << w_rgb_[i] << '\n';
+        << t.loop << ',' << t.total << ',' << w_rgb_[i] << '\n';
   }
   file.commit();
 }
@@ -115,6 +116,19 @@ json::Value RunReport::toJson(const Mapper& mapper, bool interrupted) const {
   }
   j.set("lost", lost);
   j.set("predictions_from_unstable_surfels", fallback_predictions_);
+  json::Array relocs;
+  for (const auto& x : relocalisations_) {
+    json::Value e;
+    e.set("lost_from", x.lost_from);
+    e.set("resumed_at", x.resumed_at);
+    e.set("frames_lost", x.resumed_at - x.lost_from);
+    e.set("from", x.keyframe >= 0 ? "keyframe " + std::to_string(x.keyframe) : std::string("last tracked pose"));
+    relocs.push_back(e);
+  }
+  j.set("relocalisations", relocs);
+  j.set("keyframes", mapper.relocaliser().keyframes().size());
+  // Frames still lost at the end: tracking never came back after the last loss.
+  j.set("lost_at_end", mapper.relocalising());
   json::Value s;
   s.set("total", m.size());
   s.set("stable", stable);
@@ -126,13 +140,14 @@ json::Value RunReport::toJson(const Mapper& mapper, bool interrupted) const {
   j.set("surfel_memory_bytes", m.slots() * map::SurfelMap::bytesPerSurfel());
   j.set("peak_resident_bytes", peakRssBytes());
   json::Value t;
-  std::vector<double> pre, pred, track, fuse, sem, tf, total;
+  std::vector<double> pre, pred, track, fuse, sem, tf, total, loop;
   for (const auto& x : times_) {
     pre.push_back(x.preprocess);
     pred.push_back(x.predict);
     track.push_back(x.track);
     fuse.push_back(x.fuse);
     sem.push_back(x.semantics);
+    loop.push_back(x.loop);
     tf.push_back(x.track + x.fuse);
     total.push_back(x.total);
   }
@@ -141,6 +156,7 @@ json::Value RunReport::toJson(const Mapper& mapper, bool interrupted) const {
   t.set("track", stats(track));
   t.set("fuse", stats(fuse));
   t.set("semantics", stats(sem));
+  t.set("loop", stats(loop));
   t.set("track_plus_fuse", stats(tf));
   t.set("total", stats(total));
   j.set("time_per_frame_ms", t);

@@ -4,6 +4,7 @@
 /// come from one list of names, defaults and help strings.
 #include <string>
 
+#include "instamap/loop/relocaliser.hpp"
 #include "instamap/map/splat_renderer.hpp"
 #include "instamap/map/surfel_fusion.hpp"
 #include "instamap/map/surfel_map.hpp"
@@ -35,6 +36,7 @@ struct MapperConfig {
   map::FusionConfig fusion;
   PipelineConfig pipeline;
   SemanticsConfig semantics;
+  loop::RelocalisationConfig relocalisation;
 };
 
 /// All values as JSON: {"section": {"field": value, ...}, ...}.

@@ -21,6 +21,7 @@ namespace instamap::pipeline {
 
 struct StageTimes {  ///< milliseconds
   double preprocess = 0, predict = 0, track = 0, fuse = 0, semantics = 0, total = 0;
+  double loop = 0;  ///< keyframes and relocalisation (part of total)
 };
 
 struct SemanticsResult {
@@ -39,6 +40,11 @@ struct FrameResult {
   StageTimes times;
   bool predicted_from_unstable = false;  ///< stable surfels covered too little of the view
   SemanticsResult semantics;
+  int keyframe = -1;        ///< id of the keyframe this frame became, -1 = none
+  /// Tracking resumed at this frame by relocalisation after the frames since
+  /// `lost_since` were lost (-1 = not relocalised).
+  int relocalised_after = -1;
+  int relocalised_keyframe = -1;  ///< the keyframe whose features gave the pose (-1: the last tracked pose)
 };
 
 class Mapper {
@@ -65,6 +71,9 @@ public:
   const tracking::RgbWeightProvider& rgbWeight() const { return *rgb_weight_; }
   int frames() const { return frame_; }
   const Pose& pose() const { return pose_; }
+  const loop::Relocaliser& relocaliser() const { return relocaliser_; }
+  /// True while tracking is lost and relocalisation has not yet succeeded.
+  bool relocalising() const { return lost_since_ >= 0; }
 
 private:
   MapperConfig config_;
@@ -76,6 +85,10 @@ private:
   std::unique_ptr<tracking::RgbWeightProvider> rgb_weight_;
   semantics::InstanceFusion instance_fusion_;
   semantics::BoundaryRefiner refiner_;
+  loop::Relocaliser relocaliser_;
+  loop::TrackingHistory history_;
+  tracking::JointTracker reloc_tracker_;  // the tracker without its per-frame jump limits (the camera may be far from a guess)  // the recent tracked frames' ICP statistics
+  int lost_since_ = -1;  // first lost frame while relocalising, -1 = tracking
   semantics::InstanceTable instances_;
   semantics::SurfaceImage surface_;  // the surface mask outlines follow (reused between frames)
   bool semantic_ = false;

@@ -1,0 +1,169 @@
+#include "instamap/loop/relocaliser.hpp"
+
+#include <algorithm>
+#include <cstdio>
+
+#include <opencv2/calib3d.hpp>
+#include <opencv2/features2d.hpp>
+#include <opencv2/imgproc.hpp>
+
+namespace instamap::loop {
+
+namespace {
+
+double median(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
+  std::nth_element(v.begin(), mid, v.end());
+  return *mid;
+}
+
+std::string fmt(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.3g", v);
+  return b;
+}
+
+}  // namespace
+
+void TrackingHistory::add(const tracking::TrackResult& r, std::size_t valid_pixels) {
+  rmse_.push_back(r.icp_rmse);
+  inliers_.push_back(valid_pixels ? static_cast<double>(r.icp_inliers) / static_cast<double>(valid_pixels) : 0.0);
+  rgb_.push_back(r.rgb_rmse);
+  if (rmse_.size() > static_cast<std::size_t>(frames_)) {
+    rmse_.erase(rmse_.begin());
+    inliers_.erase(inliers_.begin());
+    rgb_.erase(rgb_.begin());
+  }
+}
+
+double TrackingHistory::medianRmse() const { return ready() ? median(rmse_) : 0.0; }
+double TrackingHistory::medianInlierFraction() const { return ready() ? median(inliers_) : 0.0; }
+double TrackingHistory::medianRgbRmse() const { return ready() ? median(rgb_) : 0.0; }
+
+std::string registrationProblem(const tracking::TrackResult& r, std::size_t valid_pixels, const TrackingHistory& recent,
+                                const RelocalisationConfig& c, bool relocalising) {
+  if (r.lost) return (relocalising ? "tracking from it failed: " : "") + r.reason;
+  if (relocalising && !(r.icp_rmse <= c.max_icp_rmse)) return "ICP residual " + fmt(r.icp_rmse) + " m above the cap";
+  if (!recent.ready()) return "";
+  const double fraction = valid_pixels ? static_cast<double>(r.icp_inliers) / static_cast<double>(valid_pixels) : 0.0;
+  const bool few = fraction < c.min_inlier_ratio * recent.medianInlierFraction();
+  const bool far = r.icp_rmse > c.max_rmse_ratio * recent.medianRmse();
+  // A registration must pass both; a tracked frame fails only on both
+  // together (the view changing alone moves one of them).
+  const bool dark = recent.medianRgbRmse() > 0.0 && r.rgb_rmse > c.max_rgb_ratio * recent.medianRgbRmse();
+  // A registration must pass all three; a tracked frame is lost when two of
+  // them fail (one alone happens when the view or the light changes).
+  const int failed = int{few} + int{far} + int{dark};
+  if (relocalising ? failed > 0 : failed >= 2) {
+    return "ICP residual " + fmt(r.icp_rmse) + " m, pairs " + fmt(fraction) + " of the pixels, photometric residual " +
+           fmt(r.rgb_rmse) + ", against " + fmt(recent.medianRmse()) + " m, " + fmt(recent.medianInlierFraction()) + " and " +
+           fmt(recent.medianRgbRmse()) + " over the last tracked frames";
+  }
+  return "";
+}
+
+Relocaliser::Relocaliser(const RelocalisationConfig& config, const Intrinsics& K)
+    : config_(config), K_(K), ferns_(config.ferns) {}
+
+Relocaliser::Features Relocaliser::detect(const cv::Mat& bgr) const {
+  cv::Mat grey;
+  cv::cvtColor(bgr, grey, cv::COLOR_BGR2GRAY);
+  Features f;
+  cv::ORB::create(config_.max_features)->detectAndCompute(grey, cv::noArray(), f.keypoints, f.descriptors);
+  return f;
+}
+
+Keyframe Relocaliser::describe(const cv::Mat& bgr, const cv::Mat& depth, const Pose& pose, int frame) const {
+  Keyframe k;
+  k.frame = frame;
+  k.pose = pose;
+  const Features f = detect(bgr);
+  std::vector<int> rows;
+  for (std::size_t i = 0; i < f.keypoints.size(); ++i) {
+    const cv::Point2f& p = f.keypoints[i].pt;
+    const int u = static_cast<int>(p.x + 0.5f), v = static_cast<int>(p.y + 0.5f);
+    if (u < 0 || v < 0 || u >= depth.cols || v >= depth.rows) continue;
+    const float z = depth.at<float>(v, u);
+    if (!(z > 0.0f)) continue;
+    const double zd = z;
+    const Eigen::Vector3d c((static_cast<double>(p.x) - K_.cx) / K_.fx * zd, (static_cast<double>(p.y) - K_.cy) / K_.fy * zd, zd);
+    k.points.push_back((pose * c).cast<float>());
+    rows.push_back(static_cast<int>(i));
+  }
+  k.descriptors.create(static_cast<int>(rows.size()), f.descriptors.cols, f.descriptors.type());
+  for (std::size_t r = 0; r < rows.size(); ++r) f.descriptors.row(rows[r]).copyTo(k.descriptors.row(static_cast<int>(r)));
+  return k;
+}
+
+int Relocaliser::offerKeyframe(const FernCode& code, const cv::Mat& bgr, const cv::Mat& depth, const Pose& pose, int frame) {
+  if (ferns_.size() > 0) {
+    const auto near = ferns_.nearest(code, 1);
+    if (!near.empty() && near.front().dissimilarity < config_.new_keyframe_dissimilarity) return -1;
+  }
+  Keyframe k = describe(bgr, depth, pose, frame);
+  k.code = code;
+  keyframes_.push_back(std::move(k));
+  return ferns_.add(code);
+}
+
+void Relocaliser::rememberTrackedFrame(const cv::Mat& bgr, const cv::Mat& depth, const Pose& pose, int frame) {
+  bgr.copyTo(last_bgr_);
+  depth.copyTo(last_depth_);
+  last_pose_ = pose;
+  last_frame_ = frame;
+  last_.reset();
+}
+
+bool Relocaliser::fit(const Features& f, const Keyframe& k, Candidate& c) const {
+  if (k.descriptors.rows < config_.min_pnp_inliers || f.descriptors.empty()) return false;
+  const cv::BFMatcher matcher(cv::NORM_HAMMING);
+  std::vector<std::vector<cv::DMatch>> knn;
+  matcher.knnMatch(f.descriptors, k.descriptors, knn, 2);
+  std::vector<cv::Point3f> object;
+  std::vector<cv::Point2f> image;
+  for (const auto& pair : knn) {
+    if (pair.size() < 2 || static_cast<double>(pair[0].distance) > config_.match_ratio * static_cast<double>(pair[1].distance)) continue;
+    const Eigen::Vector3f& w = k.points[static_cast<std::size_t>(pair[0].trainIdx)];
+    object.emplace_back(w.x(), w.y(), w.z());
+    image.push_back(f.keypoints[static_cast<std::size_t>(pair[0].queryIdx)].pt);
+  }
+  if (object.size() < static_cast<std::size_t>(config_.min_pnp_inliers)) return false;
+  const cv::Matx33d K(K_.fx, 0, K_.cx, 0, K_.fy, K_.cy, 0, 0, 1);
+  cv::Mat rvec, tvec;
+  std::vector<int> inliers;
+  const bool ok = cv::solvePnPRansac(object, image, K, cv::noArray(), rvec, tvec, false, 300,
+                                     static_cast<float>(config_.pnp_reprojection_px), 0.99, inliers, cv::SOLVEPNP_EPNP);
+  if (!ok || inliers.size() < static_cast<std::size_t>(config_.min_pnp_inliers)) return false;
+  cv::Matx33d R;
+  cv::Rodrigues(rvec, R);
+  Pose world_to_camera = Pose::Identity();
+  for (int a = 0; a < 3; ++a) {
+    for (int b = 0; b < 3; ++b) world_to_camera.linear()(a, b) = R(a, b);
+    world_to_camera.translation()[a] = tvec.at<double>(a);
+  }
+  c.pose = world_to_camera.inverse();
+  c.pnp_inliers = static_cast<int>(inliers.size());
+  return true;
+}
+
+std::vector<Relocaliser::Candidate> Relocaliser::candidates(const FernCode& code, const cv::Mat& bgr, const cv::Mat&) {
+  std::vector<Candidate> out;
+  const Features f = detect(bgr);
+  if (f.keypoints.size() < static_cast<std::size_t>(config_.min_pnp_inliers)) return out;
+  if (last_frame_ >= 0) {
+    if (!last_) last_ = describe(last_bgr_, last_depth_, last_pose_, last_frame_);
+    Candidate c;
+    if (fit(f, *last_, c)) out.push_back(c);
+  }
+  for (const auto& m : ferns_.nearest(code, static_cast<std::size_t>(config_.candidates))) {
+    Candidate c;
+    c.keyframe = m.id;
+    c.dissimilarity = m.dissimilarity;
+    if (fit(f, keyframes_[static_cast<std::size_t>(m.id)], c)) out.push_back(c);
+  }
+  std::stable_sort(out.begin(), out.end(), [](const Candidate& a, const Candidate& b) { return a.pnp_inliers > b.pnp_inliers; });
+  return out;
+}
+
+}  // namespace instamap::loop

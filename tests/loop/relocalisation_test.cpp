@@ -1,0 +1,168 @@
+// Relocalisation (issue 12): fern codes, keyframes, feature-based initial
+// poses, the acceptance test, and the mapper resuming after missing frames.
+#include <gtest/gtest.h>
+
+#include "instamap/eval/trajectory_metrics.hpp"
+#include "instamap/io/sequence.hpp"
+#include "instamap/io/trajectory_io.hpp"
+#include "instamap/loop/fern_database.hpp"
+#include "instamap/loop/relocaliser.hpp"
+#include "instamap/pipeline/mapper.hpp"
+#include "instamap/synth/camera_path.hpp"
+#include "instamap/synth/renderer.hpp"
+#include "instamap/synth/scene.hpp"
+#include "instamap/synth/sequence_writer.hpp"
+#include "support/test_support.hpp"
+
+namespace instamap {
+namespace {
+
+struct View {
+  cv::Mat bgr, depth;  ///< depth CV_32F metres
+  Pose pose;
+};
+
+View render(double t, int w = 320, int h = 240) {
+  static const synth::Scene scene = synth::makeDefaultScene();
+  synth::RenderConfig rc;
+  rc.width = w;
+  rc.height = h;
+  rc.K = synth::syntheticIntrinsics(w, h);
+  rc.noise = false;
+  View v;
+  v.pose = synth::cameraPose({}, t);
+  const synth::RenderedFrame f = synth::render(scene, v.pose, rc, 1);
+  v.bgr = f.rgb;
+  v.depth = f.depth_true;
+  return v;
+}
+
+TEST(Ferns, AFrameMatchesItselfAndNotAFarView) {
+  loop::FernDatabase db;
+  const View a = render(0.0), near = render(0.1), far = render(12.0);
+  const loop::FernCode ca = db.encode(a.bgr, a.depth);
+  ASSERT_EQ(ca.size(), 500u);
+  for (const auto c : ca) EXPECT_LT(c, 16);
+  EXPECT_EQ(loop::FernDatabase::dissimilarity(ca, ca), 0.0);
+  const double d_near = loop::FernDatabase::dissimilarity(ca, db.encode(near.bgr, near.depth));
+  const double d_far = loop::FernDatabase::dissimilarity(ca, db.encode(far.bgr, far.depth));
+  EXPECT_LT(d_near, 0.2);
+  EXPECT_GT(d_far, 0.31) << "a view from the other side of the room is a new keyframe";
+  EXPECT_LT(d_near, d_far);
+  // The database finds the nearest stored code, with its exact distance.
+  db.add(db.encode(far.bgr, far.depth));
+  db.add(ca);
+  db.add(db.encode(render(6.0).bgr, render(6.0).depth));
+  const auto m = db.nearest(db.encode(near.bgr, near.depth), 2);
+  ASSERT_EQ(m.size(), 2u);
+  EXPECT_EQ(m[0].id, 1);
+  EXPECT_DOUBLE_EQ(m[0].dissimilarity, d_near);
+  EXPECT_LE(m[0].dissimilarity, m[1].dissimilarity);
+  // Codes depend only on the seed: another database with the same seed agrees.
+  EXPECT_EQ(loop::FernDatabase().encode(a.bgr, a.depth), ca);
+  EXPECT_THROW(db.encode(a.bgr, cv::Mat(a.depth.size(), CV_16U)), std::invalid_argument);
+}
+
+TEST(Relocaliser, KeyframesAreNewViewsAndFeaturesGiveThePose) {
+  const View k0 = render(0.0);
+  loop::RelocalisationConfig cfg;
+  loop::Relocaliser r(cfg, synth::syntheticIntrinsics(320, 240));
+  EXPECT_EQ(r.offerKeyframe(r.encode(k0.bgr, k0.depth), k0.bgr, k0.depth, k0.pose, 0), 0);
+  const View same = render(0.05);
+  EXPECT_EQ(r.offerKeyframe(r.encode(same.bgr, same.depth), same.bgr, same.depth, same.pose, 1), -1);
+  const View other = render(12.0);
+  EXPECT_EQ(r.offerKeyframe(r.encode(other.bgr, other.depth), other.bgr, other.depth, other.pose, 2), 1);
+  ASSERT_EQ(r.keyframes().size(), 2u);
+  EXPECT_GT(r.keyframes()[0].points.size(), 100u);
+  // A view 1 s along the path (about 0.25 m and 9 degrees away): the PnP pose
+  // from the keyframe's features is within a few centimetres.
+  const View lost = render(1.0);
+  const auto c = r.candidates(r.encode(lost.bgr, lost.depth), lost.bgr, lost.depth);
+  ASSERT_FALSE(c.empty());
+  EXPECT_EQ(c.front().keyframe, 0);
+  EXPECT_GE(c.front().pnp_inliers, cfg.min_pnp_inliers);
+  EXPECT_LT((c.front().pose.translation() - lost.pose.translation()).norm(), 0.03);
+  EXPECT_LT(Eigen::AngleAxisd(c.front().pose.linear().transpose() * lost.pose.linear()).angle(), 0.03);
+  // The last tracked frame counts as a reference too (keyframe -1).
+  const View prev = render(0.8);
+  r.rememberTrackedFrame(prev.bgr, prev.depth, prev.pose, 3);
+  const auto c2 = r.candidates(r.encode(lost.bgr, lost.depth), lost.bgr, lost.depth);
+  ASSERT_FALSE(c2.empty());
+  bool from_last = false;
+  for (const auto& x : c2) from_last |= x.keyframe == -1;
+  EXPECT_TRUE(from_last);
+}
+
+TEST(Acceptance, ComparesARegistrationWithTheRecentFrames) {
+  loop::RelocalisationConfig cfg;
+  loop::TrackingHistory recent(cfg.history);
+  tracking::TrackResult good;
+  good.icp_inliers = 40000;
+  good.icp_rmse = 0.004;
+  EXPECT_EQ(loop::registrationProblem(good, 100000, recent, cfg, false), "");  // no reference yet
+  for (int i = 0; i < 10; ++i) recent.add(good, 100000);
+  EXPECT_NEAR(recent.medianRmse(), 0.004, 1e-12);
+  EXPECT_NEAR(recent.medianInlierFraction(), 0.4, 1e-12);
+  tracking::TrackResult wrong = good;  // residual up and pairs down: a wrong pose
+  wrong.icp_rmse = 0.0066;
+  wrong.icp_inliers = 29000;
+  EXPECT_NE(loop::registrationProblem(wrong, 100000, recent, cfg, false), "");
+  EXPECT_NE(loop::registrationProblem(wrong, 100000, recent, cfg, true), "");
+  tracking::TrackResult sliding = good;  // pairs kept, residual up: refused only as a registration
+  sliding.icp_rmse = 0.007;
+  sliding.icp_inliers = 48000;
+  EXPECT_EQ(loop::registrationProblem(sliding, 100000, recent, cfg, false), "");
+  EXPECT_NE(loop::registrationProblem(sliding, 100000, recent, cfg, true), "");
+  tracking::TrackResult lost = good;
+  lost.lost = true;
+  lost.reason = "too few ICP inliers";
+  EXPECT_NE(loop::registrationProblem(lost, 100000, recent, cfg, false).find("too few ICP inliers"), std::string::npos);
+}
+
+/// Maps `seq` without the frames [gap_first, gap_first + gap); returns the
+/// results of the frames kept and their sequence indices.
+std::vector<std::pair<std::size_t, pipeline::FrameResult>> mapWithGap(const io::Sequence& seq, std::size_t gap_first,
+                                                                     std::size_t gap, bool relocalise) {
+  pipeline::MapperConfig cfg;
+  cfg.relocalisation.enabled = relocalise;
+  pipeline::Mapper mapper(cfg, seq.camera(), 320, 240, std::make_unique<tracking::ConstantRgbWeight>(cfg.pipeline.rgb_weight));
+  std::vector<std::pair<std::size_t, pipeline::FrameResult>> out;
+  for (std::size_t i = 0; i < seq.size(); ++i) {
+    if (i >= gap_first && i < gap_first + gap) continue;
+    const auto f = seq.load(i);
+    out.emplace_back(i, mapper.process(f.rgb, f.depth));
+  }
+  return out;
+}
+
+TEST(Relocalisation, TrackingResumesAfter45MissingFrames) {
+  test::TempDir tmp;
+  test::makeSmallSequence(tmp / "seq", 80, 320, 240);
+  const auto seq = io::Sequence::open(tmp / "seq");
+  const Trajectory gt = io::readTrajectory(tmp / "seq" / "groundtruth.txt");
+  const std::size_t gap_first = 25, gap = 45;
+  const auto results = mapWithGap(seq, gap_first, gap, true);
+  // Tracking resumes within 5 frames of the gap ...
+  std::size_t resumed = 0;
+  for (const auto& [i, r] : results) {
+    if (i >= gap_first + gap && !r.lost) {
+      resumed = i;
+      break;
+    }
+  }
+  ASSERT_GT(resumed, 0u) << "tracking never resumed";
+  EXPECT_LT(resumed, gap_first + gap + 5);
+  // ... and the frames after it are accurate (ATE over them) ...
+  Trajectory after;
+  for (const auto& [i, r] : results)
+    if (i >= resumed && !r.lost) after.push_back({gt[i].timestamp, r.pose});
+  const eval::AteResult ate = eval::computeAte(gt, after);
+  EXPECT_LT(ate.rmse, 0.01);
+  // ... and in the same frame as before the gap (the map is not started anew).
+  const Pose world_from_map = gt.front().pose * results.front().second.pose.inverse();
+  EXPECT_LT(((world_from_map * results.back().second.pose).translation() - gt[results.back().first].pose.translation()).norm(),
+            0.05);
+}
+
+}  // namespace
+}  // namespace instamap
