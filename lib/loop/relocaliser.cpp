@@ -47,7 +47,7 @@ std::string registrationProblem(const tracking::TrackResult& r, std::size_t vali
   if (relocalising && !(r.icp_rmse <= c.max_icp_rmse)) return "ICP residual " + fmt(r.icp_rmse) + " m above the cap";
   if (!recent.ready()) return "";
   const double fraction = valid_pixels ? static_cast<double>(r.icp_inliers) / static_cast<double>(valid_pixels) : 0.0;
-  const bool few = fraction < c.min_inlier_ratio * recent.medianInlierFraction();
+  const bool few = fraction < (relocalising ? c.min_registration_inlier_ratio : c.min_inlier_ratio) * recent.medianInlierFraction();
   const bool far = r.icp_rmse > c.max_rmse_ratio * recent.medianRmse();
   // A registration must pass both; a tracked frame fails only on both
   // together (the view changing alone moves one of them).

@@ -157,15 +157,17 @@ void visitAll(Visitor& v, MapperConfig& c) {
   v.field("fern_height", rl.ferns.height, "height of the downsampled image the ferns test", {3, 480});
   v.field("fern_min_depth", rl.ferns.min_depth, "metres; lowest depth threshold of a fern", {0, 20});
   v.field("fern_max_depth", rl.ferns.max_depth, "metres; highest depth threshold of a fern", {0, 50, true});
-  v.field("fern_seed", rl.ferns.seed, "seed of the fern positions and thresholds", {0, 2147483647});
+  v.field("fern_seed", rl.ferns.seed, "seed of the fern positions and thresholds", {0, 1e9});
   v.field("new_keyframe_dissimilarity", rl.new_keyframe_dissimilarity,
           "a tracked frame becomes a keyframe when its fern code differs this much from every keyframe's", {0, 1});
-  v.field("candidates", rl.candidates, "nearest keyframes (by fern code) tried for a lost frame", {1, 100});
+  v.field("candidates", rl.candidates, "nearest keyframes (by fern code) whose features are matched for a lost frame", {1, 100});
+  v.field("max_registrations", rl.max_registrations,
+          "registrations to the map tried per lost frame (PnP poses with the most inliers, then the last tracked pose)", {1, 100});
   v.field("max_features", rl.max_features, "ORB features per keyframe and per lost frame", {50, 10000});
   v.field("match_ratio", rl.match_ratio, "ratio test of feature matches (best / second best distance)", {0, 1, true});
   v.field("min_pnp_inliers", rl.min_pnp_inliers, "matches that must agree with a PnP pose for it to be tried", {6, 10000});
   v.field("pnp_reprojection_px", rl.pnp_reprojection_px, "PnP RANSAC inlier threshold (pixels)", {0, 100, true});
-  v.field("history", rl.history, "acceptance: tracked frames whose median ICP residual and pair share are the reference", {3, 10000});
+  v.field("history", rl.history, "acceptance: tracked frames whose medians (ICP residual, share of ICP pairs, photometric residual) are the reference", {3, 10000});
   v.field("max_rmse_ratio", rl.max_rmse_ratio,
           "acceptance: largest ICP RMSE over the reference's (a tracked frame failing two of the three ratios is lost)",
           {1, 100});
@@ -175,6 +177,9 @@ void visitAll(Visitor& v, MapperConfig& c) {
   v.field("min_inlier_ratio", rl.min_inlier_ratio,
           "acceptance: smallest share of ICP pairs over the reference's (a tracked frame failing two of the three ratios is lost)",
           {0, 1});
+  v.field("min_registration_inlier_ratio", rl.min_registration_inlier_ratio,
+          "acceptance of a registration: smallest share of ICP pairs over the reference's (lower than for tracked frames: "
+          "after a gap the view holds surfaces the map does not have)", {0, 1});
   v.field("max_icp_rmse", rl.max_icp_rmse, "acceptance: largest point-to-plane RMSE (metres) of a registration, whatever the reference",
           {0, 1, true});
 }

@@ -80,9 +80,24 @@ FrameResult Mapper::process(const cv::Mat& rgb, const cv::Mat& depth, std::optio
     // Relocalisation: register the frame to the map from the poses its
     // nearest keyframes' features give, and from the last tracked pose.
     const auto l0 = Clock::now();
-    std::vector<loop::Relocaliser::Candidate> guesses = relocaliser_.candidates(fernCode(), frame.colour, frame.raw_depth);
+    // At most max_registrations per frame (each renders the map and tracks):
+    // the PnP poses with the most inliers, then the last tracked pose; the
+    // first accepted one wins, and a lost frame's time stays bounded.
+    const std::vector<loop::Relocaliser::Candidate> pnp = relocaliser_.candidates(fernCode(), frame.colour, frame.raw_depth);
+    std::vector<loop::Relocaliser::Candidate> guesses;
+    const auto distinct = [&](const Pose& p) {
+      for (const auto& g : guesses)
+        if ((g.pose.translation() - p.translation()).norm() < 0.01 &&
+            Eigen::AngleAxisd(g.pose.linear().transpose() * p.linear()).angle() < 0.02)
+          return false;
+      return true;
+    };
+    const auto budget = static_cast<std::size_t>(config_.relocalisation.max_registrations);
+    for (const auto& c : pnp)
+      if (guesses.size() + 1 < budget && distinct(c.pose)) guesses.push_back(c);
     loop::Relocaliser::Candidate last;
     last.pose = pose_;
+    last.keyframe = loop::Relocaliser::kLastTrackedPose;
     guesses.push_back(last);
     std::string why = "no registration passed";
     int best = -1;
@@ -95,10 +110,9 @@ FrameResult Mapper::process(const cv::Mat& rgb, const cv::Mat& depth, std::optio
         if (g == 0) why = problem;
         continue;
       }
-      if (best < 0 || t.icp_inliers > best_track.icp_inliers) {
-        best = static_cast<int>(g);
-        best_track = t;
-      }
+      best = static_cast<int>(g);
+      best_track = t;
+      break;
     }
     r.track = best >= 0 ? best_track : tracking::TrackResult{};
     if (best >= 0) {

@@ -122,7 +122,9 @@ json::Value RunReport::toJson(const Mapper& mapper, bool interrupted) const {
     e.set("lost_from", x.lost_from);
     e.set("resumed_at", x.resumed_at);
     e.set("frames_lost", x.resumed_at - x.lost_from);
-    e.set("from", x.keyframe >= 0 ? "keyframe " + std::to_string(x.keyframe) : std::string("last tracked pose"));
+    e.set("from", x.keyframe >= 0 ? "keyframe " + std::to_string(x.keyframe)
+                  : x.keyframe == loop::Relocaliser::kLastTrackedFrame ? std::string("features of the last tracked frame")
+                                                                      : std::string("last tracked pose"));
     relocs.push_back(e);
   }
   j.set("relocalisations", relocs);

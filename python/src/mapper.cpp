@@ -310,6 +310,7 @@ py::dict resultTimes(const pipeline::StageTimes& t) {
   d["track"] = t.track;
   d["fuse"] = t.fuse;
   d["semantics"] = t.semantics;
+  d["loop"] = t.loop;
   d["total"] = t.total;
   return d;
 }
@@ -405,7 +406,10 @@ void bindMapper(py::module_& m) {
       .def_readonly("lost_reason", &pipeline::FrameResult::lost_reason)
       .def_readonly("w_rgb", &pipeline::FrameResult::w_rgb, "photometric weight used")
       .def_property_readonly("times", [](const pipeline::FrameResult& r) { return resultTimes(r.times); },
-                             "per-stage times in ms: preprocess, predict, track, fuse, semantics, total")
+                             "per-stage times in ms: preprocess, predict, track, fuse, semantics, loop, total")
+      .def_readonly("keyframe", &pipeline::FrameResult::keyframe, "id of the keyframe this frame became, -1 = none")
+      .def_readonly("relocalised_after", &pipeline::FrameResult::relocalised_after,
+                    "tracking resumed here by relocalisation after the frames since this index were lost (-1 = not)")
       .def_property_readonly("semantics", [](const pipeline::FrameResult& r) {
         py::dict d;
         d["detections"] = r.semantics.detections;

@@ -28,7 +28,8 @@ struct RelocalisationConfig {
   bool enabled = true;                      ///< relocalise after tracking is lost (false: keep the old behaviour)
   FernConfig ferns;
   double new_keyframe_dissimilarity = 0.31; ///< a tracked frame becomes a keyframe when its code differs this much from all, [0, 1]
-  int candidates = 5;                       ///< nearest keyframes tried per lost frame, [1, 100]
+  int candidates = 5;                       ///< nearest keyframes whose features are matched per lost frame, [1, 100]
+  int max_registrations = 3;                ///< registrations (render + track) tried per lost frame, [1, 100]
   int max_features = 1000;                  ///< ORB features per image, [50, 10000]
   double match_ratio = 0.9;                 ///< Lowe's ratio test of descriptor matches, (0, 1]
   int min_pnp_inliers = 10;                 ///< matches agreeing with a PnP pose for it to be tried, [6, 10000]
@@ -44,6 +45,9 @@ struct RelocalisationConfig {
   double max_rmse_ratio = 1.5;              ///< of the reference ICP RMSE, [1, 100]
   double max_rgb_ratio = 1.5;               ///< of the reference photometric RMSE, [1, 100]
   double min_inlier_ratio = 0.75;           ///< of the reference share of ICP pairs, [0, 1]
+  /// A registration's share of ICP pairs may be lower (after a gap the view
+  /// holds surfaces the map does not have yet), [0, 1].
+  double min_registration_inlier_ratio = 0.5;
   double max_icp_rmse = 0.03;               ///< absolute cap of a registration's RMSE (metres), (0, 1]
 };
 
@@ -92,9 +96,11 @@ public:
   /// every stored one (or it is the first); returns its id, else -1.
   int offerKeyframe(const FernCode& code, const cv::Mat& bgr, const cv::Mat& depth, const Pose& camera_to_world, int frame);
 
+  static constexpr int kLastTrackedFrame = -1;  ///< the pose from the last tracked frame's features
+  static constexpr int kLastTrackedPose = -2;   ///< the last tracked pose itself (no features)
   struct Candidate {
     Pose pose = Pose::Identity();  ///< camera-to-world initial guess
-    int keyframe = -1;
+    int keyframe = kLastTrackedFrame;  ///< keyframe id whose features gave the pose, or one of the two below
     int pnp_inliers = 0;
     double dissimilarity = 1.0;
   };

@@ -44,7 +44,9 @@ struct FrameResult {
   /// Tracking resumed at this frame by relocalisation after the frames since
   /// `lost_since` were lost (-1 = not relocalised).
   int relocalised_after = -1;
-  int relocalised_keyframe = -1;  ///< the keyframe whose features gave the pose (-1: the last tracked pose)
+  /// Where the accepted initial pose came from: a keyframe id, or
+  /// loop::Relocaliser::kLastTrackedFrame / kLastTrackedPose.
+  int relocalised_keyframe = -1;
 };
 
 class Mapper {

@@ -274,11 +274,15 @@
   if (rep.interrupted) figure('state', 'interrupted (results so far)', 'warn');
   if (rep.frames_processed !== undefined) figure('frames', fmt(rep.frames_processed, 0));
   if (rep.frames_lost !== undefined) figure('frames lost', fmt(rep.frames_lost, 0), rep.frames_lost > 0 ? 'warn' : null);
+  if (rep.relocalisations && rep.relocalisations.length) {
+    figure('relocalisations', rep.relocalisations.map(function (x) { return 'frame ' + x.resumed_at + ' (' + x.frames_lost + ' lost)'; }).join(', '));
+  }
+  if (rep.lost_at_end) figure('state at end', 'lost (tracking did not resume)', 'warn');
   if (rep.ate) figure('ATE RMSE', fmt(rep.ate.rmse * 100, 2) + ' cm (' + rep.ate.pairs + ' pairs)');
   figure('surfels', fmt(meta.points.in_map, 0) + (meta.points.count < meta.points.in_map ? ' (' + fmt(meta.points.count, 0) + ' shown)' : ''));
   if (rep.surfels) figure('stable surfels', fmt(rep.surfels.stable, 0));
   var times = rep.time_per_frame_ms || {};
-  ['preprocess', 'predict', 'track', 'fuse', 'semantics', 'total'].forEach(function (s) {
+  ['preprocess', 'predict', 'track', 'fuse', 'semantics', 'loop', 'total'].forEach(function (s) {
     if (times[s]) figure(s + ' (median)', fmt(times[s].median, 1) + ' ms');
   });
   if (times.total) figure('frame rate', fmt(1000 / times.total.median, 1) + ' fps');
@@ -394,7 +398,7 @@
   }), 'horizontal axis 1', 'axis 2', true);
   var ft = meta.frame_times;
   if (ft && ft.frame) {
-    var stageColours = { total_ms: '#000', track_ms: '#1f77b4', fuse_ms: '#ff7f0e', preprocess_ms: '#2ca02c', predict_ms: '#9467bd', semantics_ms: '#d62728' };
+    var stageColours = { total_ms: '#000', track_ms: '#1f77b4', fuse_ms: '#ff7f0e', preprocess_ms: '#2ca02c', predict_ms: '#9467bd', semantics_ms: '#d62728', loop_ms: '#8c564b' };
     plot(document.getElementById('report-times'), 'Time per frame (ms)', Object.keys(stageColours).filter(function (c) { return ft[c]; }).map(function (c) {
       return { name: c.replace('_ms', ''), x: ft.frame, y: ft[c], colour: stageColours[c] };
     }), 'frame', 'ms', false);
