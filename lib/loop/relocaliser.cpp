@@ -48,14 +48,13 @@ std::string registrationProblem(const tracking::TrackResult& r, std::size_t vali
   if (!recent.ready()) return "";
   const double fraction = valid_pixels ? static_cast<double>(r.icp_inliers) / static_cast<double>(valid_pixels) : 0.0;
   const bool few = fraction < (relocalising ? c.min_registration_inlier_ratio : c.min_inlier_ratio) * recent.medianInlierFraction();
-  const bool far = r.icp_rmse > c.max_rmse_ratio * recent.medianRmse();
+  const bool far = r.icp_rmse > (relocalising ? c.max_rmse_ratio : c.lost_rmse_ratio) * recent.medianRmse();
   // A registration must pass both; a tracked frame fails only on both
   // together (the view changing alone moves one of them).
   const bool dark = recent.medianRgbRmse() > 0.0 && r.rgb_rmse > c.max_rgb_ratio * recent.medianRgbRmse();
-  // A registration must pass all three; a tracked frame is lost when two of
-  // them fail (one alone happens when the view or the light changes).
-  const int failed = int{few} + int{far} + int{dark};
-  if (relocalising ? failed > 0 : failed >= 2) {
+  // A registration must pass all three; a tracked frame is lost when its
+  // geometry disagrees and one of the others fails too.
+  if (relocalising ? (few || far || dark) : (far && (few || dark))) {
     return "ICP residual " + fmt(r.icp_rmse) + " m, pairs " + fmt(fraction) + " of the pixels, photometric residual " +
            fmt(r.rgb_rmse) + ", against " + fmt(recent.medianRmse()) + " m, " + fmt(recent.medianInlierFraction()) + " and " +
            fmt(recent.medianRgbRmse()) + " over the last tracked frames";

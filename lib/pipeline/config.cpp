@@ -168,14 +168,15 @@ void visitAll(Visitor& v, MapperConfig& c) {
   v.field("min_pnp_inliers", rl.min_pnp_inliers, "matches that must agree with a PnP pose for it to be tried", {6, 10000});
   v.field("pnp_reprojection_px", rl.pnp_reprojection_px, "PnP RANSAC inlier threshold (pixels)", {0, 100, true});
   v.field("history", rl.history, "acceptance: tracked frames whose medians (ICP residual, share of ICP pairs, photometric residual) are the reference", {3, 10000});
-  v.field("max_rmse_ratio", rl.max_rmse_ratio,
-          "acceptance: largest ICP RMSE over the reference's (a tracked frame failing two of the three ratios is lost)",
-          {1, 100});
+  v.field("max_rmse_ratio", rl.max_rmse_ratio, "acceptance of a registration: largest ICP RMSE over the reference's", {1, 100});
+  v.field("lost_rmse_ratio", rl.lost_rmse_ratio,
+          "a tracked frame whose ICP RMSE exceeds this times the reference's, with too few pairs or too large a "
+          "photometric residual, is lost", {1, 100});
   v.field("max_rgb_ratio", rl.max_rgb_ratio,
-          "acceptance: largest photometric RMSE over the reference's (a tracked frame failing two of the three ratios is lost)",
+          "acceptance: largest photometric RMSE over the reference's (see lost_rmse_ratio for tracked frames)",
           {1, 100});
   v.field("min_inlier_ratio", rl.min_inlier_ratio,
-          "acceptance: smallest share of ICP pairs over the reference's (a tracked frame failing two of the three ratios is lost)",
+          "smallest share of ICP pairs over the reference's for a tracked frame (see lost_rmse_ratio)",
           {0, 1});
   v.field("min_registration_inlier_ratio", rl.min_registration_inlier_ratio,
           "acceptance of a registration: smallest share of ICP pairs over the reference's (lower than for tracked frames: "

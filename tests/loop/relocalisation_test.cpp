@@ -99,6 +99,7 @@ TEST(Acceptance, ComparesARegistrationWithTheRecentFrames) {
   tracking::TrackResult good;
   good.icp_inliers = 40000;
   good.icp_rmse = 0.004;
+  good.rgb_rmse = 0.05;
   EXPECT_EQ(loop::registrationProblem(good, 100000, recent, cfg, false), "");  // no reference yet
   for (int i = 0; i < 10; ++i) recent.add(good, 100000);
   EXPECT_NEAR(recent.medianRmse(), 0.004, 1e-12);
@@ -113,6 +114,14 @@ TEST(Acceptance, ComparesARegistrationWithTheRecentFrames) {
   sliding.icp_inliers = 48000;
   EXPECT_EQ(loop::registrationProblem(sliding, 100000, recent, cfg, false), "");
   EXPECT_NE(loop::registrationProblem(sliding, 100000, recent, cfg, true), "");
+  // The light changing (an exposure stretch): photometric residual up and
+  // fewer pairs, the geometry agreeing: a tracked frame, not a registration.
+  tracking::TrackResult light = good;
+  light.rgb_rmse = 0.36;
+  light.icp_inliers = 30000;
+  light.icp_rmse = 0.0042;
+  EXPECT_EQ(loop::registrationProblem(light, 100000, recent, cfg, false), "");
+  EXPECT_NE(loop::registrationProblem(light, 100000, recent, cfg, true), "");
   tracking::TrackResult lost = good;
   lost.lost = true;
   lost.reason = "too few ICP inliers";

@@ -42,7 +42,10 @@ struct RelocalisationConfig {
   // from the guess) shows both; a wrong registration that slides along a
   // plane keeps its pairs but not its residual.
   int history = 30;                         ///< tracked frames whose medians are the reference, [3, 10000]
-  double max_rmse_ratio = 1.5;              ///< of the reference ICP RMSE, [1, 100]
+  double max_rmse_ratio = 1.5;              ///< of the reference ICP RMSE (registrations), [1, 100]
+  /// A tracked frame is lost when its ICP RMSE exceeds this ratio of the
+  /// reference's and its pairs or its photometric residual fail too, [1, 100].
+  double lost_rmse_ratio = 1.25;
   double max_rgb_ratio = 1.5;               ///< of the reference photometric RMSE, [1, 100]
   double min_inlier_ratio = 0.75;           ///< of the reference share of ICP pairs, [0, 1]
   /// A registration's share of ICP pairs may be lower (after a gap the view
@@ -79,8 +82,10 @@ struct Keyframe {
 /// the recent frames: a registration needs its ICP residual, its share of ICP
 /// pairs over the pixels with depth (`valid_pixels`) and its photometric
 /// residual all within their ratios, and its ICP residual under the absolute
-/// cap; a tracked frame is lost when two of the three fail (one alone happens
-/// when the view or the light changes). With no history yet only the
+/// cap; a tracked frame is lost when its ICP residual exceeds lost_rmse_ratio
+/// of the recent frames' and its pairs or photometric residual fail too (the
+/// geometry must disagree: the light changing raises the photometric residual
+/// alone, new surfaces lower the pairs alone). With no history yet only the
 /// tracker's own tests and the cap apply.
 std::string registrationProblem(const tracking::TrackResult& r, std::size_t valid_pixels, const TrackingHistory& recent,
                                 const RelocalisationConfig& c, bool relocalising);
