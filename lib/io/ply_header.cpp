@@ -154,35 +154,55 @@ bool readAsciiNumber(std::istream& in, double& v) {
 
 }  // namespace
 
+namespace {
+
+/// The vertex records, one at a time: next(i) reads vertex i (or throws
+/// InputError naming it), value(k) is its property k as a double.
+class VertexRows {
+public:
+  VertexRows(std::istream& in, const PlyHeader& h, const std::filesystem::path& file)
+      : in_(in), h_(h), file_(file), row_(h.vertex_record), vals_(h.vertex.size()) {}
+  void next(std::size_t i) {
+    if (h_.ascii) {
+      for (auto& v : vals_) {
+        if (!readAsciiNumber(in_, v)) {
+          throw InputError(file_, in_ ? "vertex " + std::to_string(i) + " has a value that is not a number" : truncated(i));
+        }
+      }
+    } else {
+      in_.read(row_.data(), static_cast<std::streamsize>(row_.size()));
+      if (!in_) throw InputError(file_, truncated(i));
+    }
+  }
+  double value(int k) const {
+    const std::size_t j = static_cast<std::size_t>(k);
+    return h_.ascii ? vals_[j] : readScalar(row_.data() + h_.vertex[j].offset, h_.vertex[j].type);
+  }
+
+private:
+  std::string truncated(std::size_t i) const {
+    return "truncated vertex data (vertex " + std::to_string(i) + " of " + std::to_string(h_.vertices) + ")";
+  }
+  std::istream& in_;
+  const PlyHeader& h_;
+  const std::filesystem::path& file_;
+  std::vector<char> row_;
+  std::vector<double> vals_;
+};
+
+bool finiteCoordinate(double v) { return std::isfinite(v) && std::abs(v) <= 3e38; }
+
+}  // namespace
+
 std::vector<Eigen::Vector3f> readPlyVertices(std::istream& in, const PlyHeader& h, const std::filesystem::path& file) {
   const int ix = h.find("x"), iy = h.find("y"), iz = h.find("z");
   if (ix < 0 || iy < 0 || iz < 0) throw InputError(file, "vertices need x y z");
   std::vector<Eigen::Vector3f> pts(h.vertices);
-  std::vector<char> row(h.vertex_record);
-  std::vector<double> vals(h.vertex.size());
+  VertexRows rows(in, h, file);
   for (std::size_t i = 0; i < h.vertices; ++i) {
-    if (h.ascii) {
-      for (auto& v : vals) {
-        if (!readAsciiNumber(in, v)) {
-          throw InputError(file, in ? "vertex " + std::to_string(i) + " has a value that is not a number"
-                                    : "truncated vertex data (vertex " + std::to_string(i) + " of " +
-                                          std::to_string(h.vertices) + ")");
-        }
-      }
-    } else {
-      in.read(row.data(), static_cast<std::streamsize>(row.size()));
-      if (!in) {
-        throw InputError(file, "truncated vertex data (vertex " + std::to_string(i) + " of " + std::to_string(h.vertices) + ")");
-      }
-      for (int k : {ix, iy, iz}) {
-        const PlyProperty& p = h.vertex[static_cast<std::size_t>(k)];
-        vals[static_cast<std::size_t>(k)] = readScalar(row.data() + p.offset, p.type);
-      }
-    }
-    const double x = vals[static_cast<std::size_t>(ix)], y = vals[static_cast<std::size_t>(iy)],
-                 z = vals[static_cast<std::size_t>(iz)];
-    if (!std::isfinite(x) || !std::isfinite(y) || !std::isfinite(z) || std::abs(x) > 3e38 || std::abs(y) > 3e38 ||
-        std::abs(z) > 3e38) {
+    rows.next(i);
+    const double x = rows.value(ix), y = rows.value(iy), z = rows.value(iz);
+    if (!finiteCoordinate(x) || !finiteCoordinate(y) || !finiteCoordinate(z)) {
       throw InputError(file, "vertex " + std::to_string(i) + " has a non-finite coordinate");
     }
     pts[i] = Eigen::Vector3d(x, y, z).cast<float>();
@@ -198,31 +218,13 @@ std::vector<std::vector<float>> readPlyColumns(std::istream& in, const PlyHeader
     index.push_back(h.find(names[c]));
     if (index.back() >= 0) cols[c].resize(h.vertices);
   }
-  std::vector<char> row(h.vertex_record);
-  std::vector<double> vals(h.vertex.size());
+  VertexRows rows(in, h, file);
   for (std::size_t i = 0; i < h.vertices; ++i) {
-    if (h.ascii) {
-      for (auto& v : vals) {
-        if (!readAsciiNumber(in, v)) {
-          throw InputError(file, in ? "vertex " + std::to_string(i) + " has a value that is not a number"
-                                    : "truncated vertex data (vertex " + std::to_string(i) + " of " +
-                                          std::to_string(h.vertices) + ")");
-        }
-      }
-    } else {
-      in.read(row.data(), static_cast<std::streamsize>(row.size()));
-      if (!in) {
-        throw InputError(file, "truncated vertex data (vertex " + std::to_string(i) + " of " + std::to_string(h.vertices) + ")");
-      }
-    }
+    rows.next(i);
     for (std::size_t c = 0; c < names.size(); ++c) {
-      const int k = index[c];
-      if (k < 0) continue;
-      const PlyProperty& p = h.vertex[static_cast<std::size_t>(k)];
-      const double v = h.ascii ? vals[static_cast<std::size_t>(k)] : readScalar(row.data() + p.offset, p.type);
-      if (!std::isfinite(v) || std::abs(v) > 3e38) {
-        throw InputError(file, "vertex " + std::to_string(i) + " has a non-finite " + names[c]);
-      }
+      if (index[c] < 0) continue;
+      const double v = rows.value(index[c]);
+      if (!finiteCoordinate(v)) throw InputError(file, "vertex " + std::to_string(i) + " has a non-finite " + names[c]);
       cols[c][i] = static_cast<float>(v);
     }
   }

@@ -165,4 +165,39 @@ std::vector<Relocaliser::Candidate> Relocaliser::candidates(const FernCode& code
   return out;
 }
 
+Relocaliser::Outcome Relocaliser::relocalise(const FernCode& code, const cv::Mat& bgr, const cv::Mat& depth,
+                                             const Pose& last_pose, std::size_t valid_pixels, const TrackingHistory& recent,
+                                             const std::function<tracking::TrackResult(const Pose&)>& register_from) {
+  // Each registration renders the map and tracks: the budget bounds a lost frame's time.
+  std::vector<Candidate> guesses;
+  const auto distinct = [&](const Pose& p) {
+    for (const auto& g : guesses)
+      if ((g.pose.translation() - p.translation()).norm() < 0.01 &&
+          Eigen::AngleAxisd(g.pose.linear().transpose() * p.linear()).angle() < 0.02)
+        return false;
+    return true;
+  };
+  const auto budget = static_cast<std::size_t>(config_.max_registrations);
+  for (const auto& c : candidates(code, bgr, depth))
+    if (guesses.size() + 1 < budget && distinct(c.pose)) guesses.push_back(c);
+  Candidate last;
+  last.pose = last_pose;
+  last.keyframe = kLastTrackedPose;
+  guesses.push_back(last);
+  Outcome out;
+  out.problem = "no registration passed";
+  for (std::size_t g = 0; g < guesses.size(); ++g) {
+    const tracking::TrackResult t = register_from(guesses[g].pose);
+    const std::string problem = registrationProblem(t, valid_pixels, recent, config_, true);
+    if (problem.empty()) {
+      out.accepted = true;
+      out.track = t;
+      out.source = guesses[g].keyframe;
+      return out;
+    }
+    if (g == 0) out.problem = problem;
+  }
+  return out;
+}
+
 }  // namespace instamap::loop

@@ -75,56 +75,27 @@ FrameResult Mapper::process(const cv::Mat& rgb, const cv::Mat& depth, std::optio
     return *code;
   };
   double loop_ms = 0.0;
-  const std::size_t valid = static_cast<std::size_t>(cv::countNonZero(frame.levels[0].depth));
+  const std::size_t valid = relocalise ? static_cast<std::size_t>(cv::countNonZero(frame.levels[0].depth)) : 0;
   if (frame_ > 0 && lost_since_ >= 0) {
     // Relocalisation: register the frame to the map from the poses its
     // nearest keyframes' features give, and from the last tracked pose.
     const auto l0 = Clock::now();
-    // At most max_registrations per frame (each renders the map and tracks):
-    // the PnP poses with the most inliers, then the last tracked pose; the
-    // first accepted one wins, and a lost frame's time stays bounded.
-    const std::vector<loop::Relocaliser::Candidate> pnp = relocaliser_.candidates(fernCode(), frame.colour, frame.raw_depth);
-    std::vector<loop::Relocaliser::Candidate> guesses;
-    const auto distinct = [&](const Pose& p) {
-      for (const auto& g : guesses)
-        if ((g.pose.translation() - p.translation()).norm() < 0.01 &&
-            Eigen::AngleAxisd(g.pose.linear().transpose() * p.linear()).angle() < 0.02)
-          return false;
-      return true;
-    };
-    const auto budget = static_cast<std::size_t>(config_.relocalisation.max_registrations);
-    for (const auto& c : pnp)
-      if (guesses.size() + 1 < budget && distinct(c.pose)) guesses.push_back(c);
-    loop::Relocaliser::Candidate last;
-    last.pose = pose_;
-    last.keyframe = loop::Relocaliser::kLastTrackedPose;
-    guesses.push_back(last);
-    std::string why = "no registration passed";
-    int best = -1;
-    tracking::TrackResult best_track;
-    for (std::size_t g = 0; g < guesses.size(); ++g) {
-      const map::RenderedModel model = renderer_.render(map_, guesses[g].pose, map::SurfelFilter::All, frame_, true);
-      const tracking::TrackResult t = reloc_tracker_.track(frame, model, guesses[g].pose, r.w_rgb);
-      const std::string problem = loop::registrationProblem(t, valid, history_, config_.relocalisation, true);
-      if (!problem.empty()) {
-        if (g == 0) why = problem;
-        continue;
-      }
-      best = static_cast<int>(g);
-      best_track = t;
-      break;
-    }
-    r.track = best >= 0 ? best_track : tracking::TrackResult{};
-    if (best >= 0) {
-      pose_ = orthonormalized(best_track.pose);
+    const loop::Relocaliser::Outcome o = relocaliser_.relocalise(
+        fernCode(), frame.colour, frame.raw_depth, pose_, valid, history_, [&](const Pose& guess) {
+          const map::RenderedModel model = renderer_.render(map_, guess, map::SurfelFilter::All, frame_, true);
+          return reloc_tracker_.track(frame, model, guess, r.w_rgb);
+        });
+    r.track = o.track;
+    if (o.accepted) {
+      pose_ = orthonormalized(o.track.pose);
       motion_ = Pose::Identity();
-      history_.add(best_track, valid);
+      history_.add(o.track, valid);
       r.relocalised_after = lost_since_;
-      r.relocalised_keyframe = guesses[static_cast<std::size_t>(best)].keyframe;
+      r.relocalised_keyframe = o.source;
       lost_since_ = -1;
     } else {
       r.lost = true;
-      r.lost_reason = "relocalising: " + why;
+      r.lost_reason = "relocalising: " + o.problem;
     }
     loop_ms = ms(l0, Clock::now());
   } else if (frame_ > 0) {

@@ -59,14 +59,7 @@ void writeMapViews(const std::filesystem::path& dir, const Mapper& mapper, const
   const report::MapViews views = report::renderMapViews(m, shown, K, w, h, vp.camera_to_world, mapper.frames());
   io::writeImage(dir / "map_rgb.png", views.rgb);
   if (output_ids) io::writeImage(dir / "map_instances.png", views.instances);
-  json::Value cam;
-  cam.set("fx", K.fx);
-  cam.set("fy", K.fy);
-  cam.set("cx", K.cx);
-  cam.set("cy", K.cy);
-  cam.set("width", w);
-  cam.set("height", h);
-  rep.set("camera", cam);
+  rep.set("camera", report::cameraJson(K, w, h));
   json::Value view;
   view.set("eye", vec3Json(vp.eye));
   view.set("target", vec3Json(vp.target));

@@ -178,6 +178,17 @@ std::vector<std::uint32_t> selectPoints(const std::vector<std::uint32_t>& group,
   return out;
 }
 
+json::Value cameraJson(const Intrinsics& K, int width, int height) {
+  json::Value c;
+  c.set("fx", K.fx);
+  c.set("fy", K.fy);
+  c.set("cx", K.cx);
+  c.set("cy", K.cy);
+  c.set("width", width);
+  c.set("height", height);
+  return c;
+}
+
 bool isViewPage(const fs::path& file) {
   std::ifstream in(file, std::ios::binary);
   std::string head(4096, '\0');
@@ -310,19 +321,13 @@ ViewPageSummary writeViewPage(const fs::path& run_dir, const fs::path& out, cons
   meta.set("trajectories", trajectories);
   const Trajectory* last = final_traj ? &*final_traj : online ? &*online : nullptr;
   if (last != nullptr && !last->empty()) {
-    json::Value f;
+    json::Value f = cameraJson(K, width, height);
     const Pose& p = last->back().pose;
     json::Array r;
     for (int a = 0; a < 3; ++a)
       for (int b = 0; b < 3; ++b) r.emplace_back(p.linear()(a, b));
     f.set("rotation", r);
     f.set("position", json::Array{p.translation().x(), p.translation().y(), p.translation().z()});
-    f.set("fx", K.fx);
-    f.set("fy", K.fy);
-    f.set("cx", K.cx);
-    f.set("cy", K.cy);
-    f.set("width", width);
-    f.set("height", height);
     meta.set("frustum", f);
   }
   if (report) {

@@ -10,6 +10,7 @@
 /// (registrationProblem). The feature step lets the camera be found some
 /// distance from where a keyframe was taken, which the tracker alone cannot
 /// bridge (its basin is a few centimetres).
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -117,6 +118,21 @@ public:
   /// frame (keyframe -1) and of its nearest keyframes, most PnP inliers
   /// first; none when no features fit.
   std::vector<Candidate> candidates(const FernCode& code, const cv::Mat& bgr, const cv::Mat& depth);
+
+  struct Outcome {
+    bool accepted = false;
+    tracking::TrackResult track;       ///< the accepted registration (empty when none)
+    int source = kLastTrackedPose;     ///< where its initial pose came from (Candidate::keyframe)
+    std::string problem;               ///< why the first registration tried was refused
+  };
+  /// One relocalisation attempt for a lost frame: at most max_registrations
+  /// initial poses (the PnP poses with the most inliers, near-duplicates
+  /// skipped, then `last_pose`), each registered by `register_from`, which
+  /// renders the map there and tracks; the first registration that passes
+  /// registrationProblem against `recent` is accepted.
+  Outcome relocalise(const FernCode& code, const cv::Mat& bgr, const cv::Mat& depth, const Pose& last_pose,
+                     std::size_t valid_pixels, const TrackingHistory& recent,
+                     const std::function<tracking::TrackResult(const Pose&)>& register_from);
 
   const std::vector<Keyframe>& keyframes() const { return keyframes_; }
   const RelocalisationConfig& config() const { return config_; }

@@ -13,6 +13,9 @@
 #include <string>
 #include <vector>
 
+#include "instamap/core/camera.hpp"
+#include "instamap/util/json.hpp"
+
 namespace instamap::report {
 
 struct ViewPageConfig {
@@ -48,6 +51,10 @@ std::vector<std::uint32_t> selectPoints(const std::vector<std::uint32_t>& group,
 /// then), or the folder when it holds a run that did not finish.
 ViewPageSummary writeViewPage(const std::filesystem::path& run_dir, const std::filesystem::path& out,
                               const ViewPageConfig& config = {});
+
+/// A camera as report.json's "camera" and the page store it:
+/// {"fx", "fy", "cx", "cy", "width", "height"}.
+json::Value cameraJson(const Intrinsics& K, int width, int height);
 
 /// True when `file` starts like a page written by writeViewPage.
 bool isViewPage(const std::filesystem::path& file);
