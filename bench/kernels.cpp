@@ -15,6 +15,7 @@
 #include "instamap/synth/sequence_writer.hpp"
 #include "instamap/tracking/joint_tracker.hpp"
 #include "instamap/tracking/rgb_features.hpp"
+#include "instamap/util/simd.hpp"
 #include "instamap/synth/detector_sim.hpp"
 #include "instamap/semantics/boundary_refinement.hpp"
 #include "instamap/semantics/instance_fusion.hpp"
@@ -86,7 +87,9 @@ BENCHMARK(BM_PointIndexMap)->Unit(benchmark::kMillisecond);
 void BM_GaussNewtonIterationLevel0(benchmark::State& state) {
   auto& f = fixture();
   const auto model = f.renderer.render(f.surfels, f.pose, map::SurfelFilter::Active, 11, true);
-  tracking::JointTracker tracker(f.cfg.tracker);
+  tracking::TrackerConfig tc = f.cfg.tracker;
+  tc.simd = state.range(1) != 0;  // 0: the double reference (the scalar column)
+  tracking::JointTracker tracker(tc);
   const double w = state.range(0) ? 0.01 : 0.0;
   for (auto _ : state) {
     Eigen::Matrix<double, 6, 6> A;
@@ -97,7 +100,7 @@ void BM_GaussNewtonIterationLevel0(benchmark::State& state) {
     benchmark::DoNotOptimize(A);
   }
 }
-BENCHMARK(BM_GaussNewtonIterationLevel0)->Arg(0)->Arg(1)->ArgName("rgb")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_GaussNewtonIterationLevel0)->ArgsProduct({{0, 1}, {0, 1}})->ArgNames({"rgb", "simd"})->Unit(benchmark::kMillisecond);
 
 void BM_Fusion(benchmark::State& state) {
   auto& f = fixture();
@@ -146,6 +149,7 @@ int main(int argc, char** argv) {
   mallopt(M_TRIM_THRESHOLD, 512 << 20);
 #endif
   benchmark::Initialize(&argc, argv);
+  benchmark::AddCustomContext("simd_target", simd::dispatchedTarget());
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();
   return 0;

@@ -7,6 +7,7 @@ find_package(Threads REQUIRED)
 find_package(PCL 1.10 REQUIRED COMPONENTS common io kdtree registration)
 find_package(flann REQUIRED)
 find_package(Ceres REQUIRED)
+find_package(hwy REQUIRED)  # Google Highway: portable SIMD with runtime dispatch
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
 find_package(ZLIB REQUIRED)  # inflating MAT v5 variable headers before matio reads them

@@ -67,6 +67,8 @@ add_library(instamap
   semantics/boundary_refinement.cpp
   semantics/instance_export.cpp
   util/base64.cpp
+  util/simd.cpp
+  tracking/gauss_newton_simd.cpp
   report/map_views.cpp
   report/view_page.cpp
   loop/fern_database.cpp
@@ -74,12 +76,15 @@ add_library(instamap
   ${CMAKE_CURRENT_BINARY_DIR}/view_assets.cpp
 )
 add_library(instamap::instamap ALIAS instamap)
+# Highway's foreach_target re-includes each SIMD source by its path under lib/.
+target_include_directories(instamap PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_include_directories(instamap PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(instamap
   PUBLIC Eigen3::Eigen opencv_core opencv_imgproc opencv_imgcodecs
   PRIVATE opencv_features2d opencv_calib3d  # relocalisation: ORB features, PnP RANSAC
+          hwy::hwy  # Highway: SIMD kernels with runtime dispatch (util/simd.hpp)
           OpenMP::OpenMP_CXX Threads::Threads $<BUILD_INTERFACE:instamap_strict_options>
           # PCL (kd-tree, ICP) is private: only the reconstruction evaluation uses it.
           pcl_common pcl_kdtree pcl_registration

@@ -6,6 +6,7 @@ packages=(
   g++ cmake ninja-build pkg-config
   libeigen3-dev libopencv-dev libpcl-dev libflann-dev libceres-dev libmatio-dev
   zlib1g-dev clang
+  libhwy-dev  # Google Highway: the SIMD kernels' runtime dispatch
   libgtest-dev libgmock-dev libbenchmark-dev
   python3-torchvision  # tests of scripts/export_maskrcnn.py
   python3-dev python3-numpy pybind11-dev python3-pybind11 python3-pytest  # the Python API and its tests

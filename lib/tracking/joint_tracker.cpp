@@ -2,14 +2,17 @@
 
 #include <Eigen/Cholesky>
 #include <cmath>
+#include <stdexcept>
+#include <string>
 
 #include "instamap/core/se3.hpp"
 #include "instamap/tracking/residuals.hpp"
+#include "instamap/util/simd.hpp"
+#include "gauss_newton_kernel.hpp"
 
 namespace instamap::tracking {
+namespace detail {
 namespace {
-
-constexpr int kAcc = 21 + 6 + 4;  // JtJ upper triangle, Jtr, icp_sq, rgb_sq, icp_n, rgb_n
 
 /// Adds w J^T J and w J^T r: the same weight w for both (a published
 /// implementation weighted JtJ by w^2 but Jtr by w).
@@ -20,16 +23,80 @@ inline void accumulate(double* acc, const Jacobian& J, double r, double w) {
   for (int i = 0; i < 6; ++i) acc[21 + i] += w * J[i] * r;
 }
 
-/// Bilinear sample of a CV_32F image; false when outside.
-inline bool bilinear(const cv::Mat& img, double x, double y, double& out) {
-  if (x < 0 || y < 0 || x >= img.cols - 1 || y >= img.rows - 1) return false;
+/// Bilinear sample of a dense float plane; false when outside.
+inline bool bilinear(const float* img, int cols, int rows, double x, double y, double& out) {
+  if (x < 0 || y < 0 || x >= cols - 1 || y >= rows - 1) return false;
   const int x0 = static_cast<int>(x), y0 = static_cast<int>(y);
   const double ax = x - x0, ay = y - y0;
-  const float* r0 = img.ptr<float>(y0);
-  const float* r1 = img.ptr<float>(y0 + 1);
+  const float* r0 = img + static_cast<std::ptrdiff_t>(y0) * cols;
+  const float* r1 = r0 + cols;
   const double a = r0[x0], b = r0[x0 + 1], c = r1[x0], d = r1[x0 + 1];
   out = (1 - ay) * ((1 - ax) * a + ax * b) + ay * ((1 - ax) * c + ax * d);
   return true;
+}
+
+inline Eigen::Vector3d load3(const float* p) { return {p[0], p[1], p[2]}; }
+
+}  // namespace
+
+void accumulatePixel(const GaussNewtonInputs& in, int u, int v, double* acc) {
+  const std::ptrdiff_t i = static_cast<std::ptrdiff_t>(v) * in.width + u;
+  const float* vl = in.live_vertex + 3 * i;
+  if (std::isnan(vl[0])) return;
+  const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> R(in.R), R_cw(in.R_cw);
+  const Eigen::Map<const Eigen::Vector3d> t(in.t), t_cw(in.t_cw);
+  const Eigen::Vector3d p = R * load3(vl) + t;  // live point, world
+  const Eigen::Vector3d pc = R_cw * p + t_cw;    // in the model camera
+  if (pc.z() <= 0.0) return;
+  const double x = in.fx * pc.x() / pc.z() + in.cx, y = in.fy * pc.y() / pc.z() + in.cy;
+  if (x < -0.5 || y < -0.5) return;
+  // Nearest pixel; x + 0.5 >= 0 here, so truncation rounds (std::lround is a libm call).
+  const int mu = static_cast<int>(x + 0.5), mv = static_cast<int>(y + 0.5);
+  const int MW = in.model_width, MH = in.model_height;
+  if (mu >= MW || mv >= MH) return;
+  const std::ptrdiff_t m = static_cast<std::ptrdiff_t>(mv) * MW + mu;
+  // Eq. (2): point-to-plane ICP with projective data association.
+  const float* vm = in.model_vertex + 3 * m;
+  const float* nl = in.live_normal + 3 * i;
+  if (!std::isnan(vm[0]) && !std::isnan(nl[0])) {
+    const Eigen::Vector3d vmd = load3(vm), nmd = load3(in.model_normal + 3 * m);
+    const Eigen::Vector3d nlw = R * load3(nl);
+    if ((p - vmd).squaredNorm() < in.max_d2 && nlw.dot(nmd) > in.min_cos) {
+      Jacobian J;
+      const double r = icpResidual(p, vmd, nmd, J);
+      if (in.w_icp > 0.0) accumulate(acc, J, r, in.w_icp);
+      acc[kIcpSq] += r * r;
+      acc[kIcpN] += 1;
+    }
+  }
+  // Eq. (4): photometric error against the predicted model intensity.
+  if (in.w_rgb <= 0.0) return;
+  const float* md = in.model_depth;
+  if (md[m] <= 0.0f || std::abs(static_cast<double>(md[m]) - pc.z()) > in.depth_gate) return;
+  // The model image must be filled around the sample (no gradient across holes).
+  if (mu < 1 || mv < 1 || mu >= MW - 1 || mv >= MH - 1 || md[m - 1] <= 0.0f || md[m + 1] <= 0.0f || md[m - MW] <= 0.0f ||
+      md[m + MW] <= 0.0f)
+    return;
+  double im, gx, gy;
+  if (!bilinear(in.model_intensity, MW, MH, x, y, im) || !bilinear(in.model_grad_x, MW, MH, x, y, gx) ||
+      !bilinear(in.model_grad_y, MW, MH, x, y, gy))
+    return;
+  if (gx * gx + gy * gy < in.min_g2) return;
+  const double r = im - static_cast<double>(in.live_intensity[i]);
+  const Intrinsics K{in.fx, in.fy, in.cx, in.cy};
+  const Jacobian J = photometricJacobian(p, R_cw, t_cw, K, gx, gy);
+  accumulate(acc, J, r, in.w_rgb * huberWeight(r, in.huber_k));
+  acc[kRgbSq] += r * r;
+  acc[kRgbN] += 1;
+}
+
+}  // namespace detail
+
+namespace {
+
+const float* plane(const cv::Mat& m, int type, const char* what) {
+  if (m.type() != type || !m.isContinuous()) throw std::invalid_argument(std::string("JointTracker: ") + what + " is not a dense plane of the expected type");
+  return m.ptr<float>();
 }
 
 }  // namespace
@@ -38,70 +105,53 @@ void JointTracker::buildSystem(const preprocess::Level& live, const map::ModelLe
                                const Pose& T, double w_rgb, double rgb_sigma, Eigen::Matrix<double, 6, 6>& A,
                                Eigen::Matrix<double, 6, 1>& b, std::size_t& icp_n, std::size_t& rgb_n, double& icp_sq,
                                double& rgb_sq, double w_icp) const {
-  const Eigen::Matrix3d R = T.linear();
-  const Eigen::Vector3d t = T.translation();
+  using detail::kAcc;
+  detail::GaussNewtonInputs in{};
+  in.live_vertex = plane(live.vertex, CV_32FC3, "live vertex map");
+  in.live_normal = plane(live.normal, CV_32FC3, "live normal map");
+  in.live_intensity = plane(live.intensity, CV_32F, "live intensity");
+  in.width = live.vertex.cols;
+  in.height = live.vertex.rows;
+  in.model_vertex = plane(model.vertex, CV_32FC3, "model vertex map");
+  in.model_normal = plane(model.normal, CV_32FC3, "model normal map");
+  in.model_depth = plane(model.depth, CV_32F, "model depth");
+  const bool use_rgb = w_rgb > 0.0;
+  if (use_rgb) {
+    in.model_intensity = plane(model.intensity, CV_32F, "model intensity");
+    in.model_grad_x = plane(model.grad_x, CV_32F, "model gradient x");
+    in.model_grad_y = plane(model.grad_y, CV_32F, "model gradient y");
+  }
+  in.model_width = model.vertex.cols;
+  in.model_height = model.vertex.rows;
   const Eigen::Matrix3d R_cw = model_pose.linear().transpose();
   const Eigen::Vector3d t_cw = -R_cw * model_pose.translation();
-  const Intrinsics& K = live.K;
-  const double max_d2 = config_.icp_max_distance * config_.icp_max_distance;
-  const double min_cos = std::cos(config_.icp_max_angle_deg * M_PI / 180.0);
-  const double min_g2 = config_.rgb_min_gradient * config_.rgb_min_gradient;
-  const double huber_k = config_.rgb_huber_k * rgb_sigma;
-  const bool use_rgb = w_rgb > 0.0;
-  const int W = live.vertex.cols, H = live.vertex.rows;
-  const int MW = model.vertex.cols, MH = model.vertex.rows;
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) {
+      in.R[3 * r + c] = T.linear()(r, c);
+      in.R_cw[3 * r + c] = R_cw(r, c);
+    }
+    in.t[r] = T.translation()[r];
+    in.t_cw[r] = t_cw[r];
+  }
+  in.fx = live.K.fx;
+  in.fy = live.K.fy;
+  in.cx = live.K.cx;
+  in.cy = live.K.cy;
+  in.max_d2 = config_.icp_max_distance * config_.icp_max_distance;
+  in.min_cos = std::cos(config_.icp_max_angle_deg * M_PI / 180.0);
+  in.min_g2 = config_.rgb_min_gradient * config_.rgb_min_gradient;
+  in.huber_k = config_.rgb_huber_k * rgb_sigma;
+  in.depth_gate = config_.rgb_depth_gate;
+  in.w_icp = w_icp;
+  in.w_rgb = use_rgb ? w_rgb : 0.0;
+  const int W = in.width, H = in.height;
+  const bool vectorised = config_.simd && simd::enabled();
   double acc[kAcc] = {0};
 
 #pragma omp parallel for reduction(+ : acc[:kAcc]) schedule(static)
   for (int v = 0; v < H; ++v) {
-    const auto* vrow = live.vertex.ptr<cv::Vec3f>(v);
-    const auto* nrow = live.normal.ptr<cv::Vec3f>(v);
-    const float* irow = live.intensity.ptr<float>(v);
-    for (int u = 0; u < W; ++u) {
-      const cv::Vec3f& vl = vrow[u];
-      if (std::isnan(vl[0])) continue;
-      const Eigen::Vector3d p = R * Eigen::Vector3d(vl[0], vl[1], vl[2]) + t;  // live point, world
-      const Eigen::Vector3d pc = R_cw * p + t_cw;                               // in the model camera
-      if (pc.z() <= 0.0) continue;
-      const double x = K.fx * pc.x() / pc.z() + K.cx, y = K.fy * pc.y() / pc.z() + K.cy;
-      if (x < -0.5 || y < -0.5) continue;
-      // Nearest pixel; x + 0.5 >= 0 here, so truncation rounds (std::lround is a libm call).
-      const int mu = static_cast<int>(x + 0.5), mv = static_cast<int>(y + 0.5);
-      if (mu >= MW || mv >= MH) continue;
-      // Eq. (2): point-to-plane ICP with projective data association.
-      const cv::Vec3f& vm = model.vertex.at<cv::Vec3f>(mv, mu);
-      const cv::Vec3f& nl = nrow[u];
-      if (!std::isnan(vm[0]) && !std::isnan(nl[0])) {
-        const cv::Vec3f& nm = model.normal.at<cv::Vec3f>(mv, mu);
-        const Eigen::Vector3d vmd(vm[0], vm[1], vm[2]), nmd(nm[0], nm[1], nm[2]);
-        const Eigen::Vector3d nlw = R * Eigen::Vector3d(nl[0], nl[1], nl[2]);
-        if ((p - vmd).squaredNorm() < max_d2 && nlw.dot(nmd) > min_cos) {
-          Jacobian J;
-          const double r = icpResidual(p, vmd, nmd, J);
-          if (w_icp > 0.0) accumulate(acc, J, r, w_icp);
-          acc[27] += r * r;
-          acc[29] += 1;
-        }
-      }
-      // Eq. (4): photometric error against the predicted model intensity.
-      if (!use_rgb) continue;
-      const double md = model.depth.at<float>(mv, mu);
-      if (md <= 0.0 || std::abs(md - pc.z()) > config_.rgb_depth_gate) continue;
-      // The model image must be filled around the sample (no gradient across holes).
-      if (mu < 1 || mv < 1 || mu >= MW - 1 || mv >= MH - 1 || model.depth.at<float>(mv, mu - 1) <= 0.0f ||
-          model.depth.at<float>(mv, mu + 1) <= 0.0f || model.depth.at<float>(mv - 1, mu) <= 0.0f ||
-          model.depth.at<float>(mv + 1, mu) <= 0.0f)
-        continue;
-      double im, gx, gy;
-      if (!bilinear(model.intensity, x, y, im) || !bilinear(model.grad_x, x, y, gx) || !bilinear(model.grad_y, x, y, gy))
-        continue;
-      if (gx * gx + gy * gy < min_g2) continue;
-      const double r = im - static_cast<double>(irow[u]);
-      const Jacobian J = photometricJacobian(p, R_cw, t_cw, K, gx, gy);
-      accumulate(acc, J, r, w_rgb * huberWeight(r, huber_k));
-      acc[28] += r * r;
-      acc[30] += 1;
-    }
+    const int done = vectorised ? detail::accumulateRowSimd(in, v, acc) : 0;
+    for (int u = done; u < W; ++u) detail::accumulatePixel(in, u, v, acc);
   }
   int k = 0;
   for (int i = 0; i < 6; ++i)
@@ -111,10 +161,10 @@ void JointTracker::buildSystem(const preprocess::Level& live, const map::ModelLe
       ++k;
     }
   for (int i = 0; i < 6; ++i) b[i] = acc[21 + i];
-  icp_sq = acc[27];
-  rgb_sq = acc[28];
-  icp_n = static_cast<std::size_t>(acc[29]);
-  rgb_n = static_cast<std::size_t>(acc[30]);
+  icp_sq = acc[detail::kIcpSq];
+  rgb_sq = acc[detail::kRgbSq];
+  icp_n = static_cast<std::size_t>(acc[detail::kIcpN]);
+  rgb_n = static_cast<std::size_t>(acc[detail::kRgbN]);
 }
 
 TrackResult JointTracker::track(const preprocess::FramePyramid& live, const map::RenderedModel& model,

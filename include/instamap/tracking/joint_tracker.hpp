@@ -23,6 +23,7 @@ struct TrackerConfig {
   double max_translation = 0.25;     ///< metres per frame, else lost
   double max_rotation_deg = 20.0;    ///< degrees per frame, else lost
   double convergence = 1e-4;         ///< |xi| below which a level stops early (0.1 mm / 0.006 deg)
+  bool simd = true;                  ///< Gauss-Newton rows in SIMD float lanes summed in double (false: the double reference)
 };
 
 struct TrackResult {
