@@ -60,15 +60,20 @@ Fixture& fixture() {
 void BM_BilateralFilter(benchmark::State& state) {
   auto& f = fixture();
   const cv::Mat d = preprocess::depthToMetres(f.raw.depth, 5000.0, 0.3, 3.0);
-  for (auto _ : state) benchmark::DoNotOptimize(preprocess::bilateralFilterDepth(d, f.cfg.preprocess));
+  preprocess::PreprocessConfig c = f.cfg.preprocess;
+  c.simd = state.range(0) != 0;  // 0: the scalar reference
+  for (auto _ : state) benchmark::DoNotOptimize(preprocess::bilateralFilterDepth(d, c));
 }
-BENCHMARK(BM_BilateralFilter)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_BilateralFilter)->Arg(0)->Arg(1)->ArgName("simd")->Unit(benchmark::kMillisecond);
 
 void BM_Preprocess(benchmark::State& state) {
   auto& f = fixture();
-  for (auto _ : state) benchmark::DoNotOptimize(f.pre.process(f.raw.rgb, f.raw.depth));
+  preprocess::PreprocessConfig c = f.cfg.preprocess;
+  c.simd = state.range(0) != 0;
+  const preprocess::FramePreprocessor pre(c, f.K, 5000.0);
+  for (auto _ : state) benchmark::DoNotOptimize(pre.process(f.raw.rgb, f.raw.depth));
 }
-BENCHMARK(BM_Preprocess)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Preprocess)->Arg(0)->Arg(1)->ArgName("simd")->Unit(benchmark::kMillisecond);
 
 void BM_SplatPrediction(benchmark::State& state) {
   auto& f = fixture();

@@ -69,6 +69,7 @@ add_library(instamap
   util/base64.cpp
   util/simd.cpp
   tracking/gauss_newton_simd.cpp
+  preprocess/bilateral_simd.cpp
   report/map_views.cpp
   report/view_page.cpp
   loop/fern_database.cpp

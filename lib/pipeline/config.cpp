@@ -52,6 +52,7 @@ void visitAll(Visitor& v, MapperConfig& c) {
   v.field("bilateral_sigma_space", p.bilateral_sigma_space, "bilateral spatial sigma (pixels)", {0, 100, true});
   v.field("bilateral_sigma_depth", p.bilateral_sigma_depth, "bilateral range sigma (metres)", {0, 1, true});
   v.field("pyramid_depth_gate", p.pyramid_depth_gate, "metres; depth downsampling ignores block members farther than this", {0, 1, true});
+  v.field("simd", p.simd, "SIMD bilateral filter (false: the scalar reference; INSTAMAP_SIMD=scalar forces it everywhere)");
 
   v.section("map");
   auto& m = c.map;
@@ -81,6 +82,7 @@ void visitAll(Visitor& v, MapperConfig& c) {
   v.field("max_translation", t.max_translation, "metres per frame; larger steps mark the frame lost", {0, 100, true});
   v.field("max_rotation_deg", t.max_rotation_deg, "degrees per frame; larger steps mark the frame lost", {0, 180, true});
   v.field("convergence", t.convergence, "a level stops when |xi| falls below this", {0, 1});
+  v.field("simd", t.simd, "SIMD Gauss-Newton rows in float lanes, summed in double (false: the double reference)");
 
   v.section("fusion");
   auto& f = c.fusion;

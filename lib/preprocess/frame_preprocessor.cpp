@@ -6,6 +6,9 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include "instamap/util/simd.hpp"
+#include "bilateral_kernel.hpp"
+
 namespace instamap::preprocess {
 namespace {
 
@@ -70,6 +73,7 @@ cv::Mat depthToMetres(const cv::Mat& raw, double units_per_metre, double min_dep
 }
 
 cv::Mat bilateralFilterDepth(const cv::Mat& depth, const PreprocessConfig& c) {
+  CV_Assert(depth.type() == CV_32F);
   cv::Mat out(depth.size(), CV_32F);
   const float inv_2ss = static_cast<float>(1.0 / (2 * c.bilateral_sigma_space * c.bilateral_sigma_space));
   const float inv_2sd = static_cast<float>(1.0 / (2 * c.bilateral_sigma_depth * c.bilateral_sigma_depth));
@@ -79,11 +83,24 @@ cv::Mat bilateralFilterDepth(const cv::Mat& depth, const PreprocessConfig& c) {
   for (int y = -R; y <= R; ++y)
     for (int x = -R; x <= R; ++x)
       spatial[static_cast<std::size_t>((y + R) * side + x + R)] = std::exp(-static_cast<float>(x * x + y * y) * inv_2ss);
+  // SIMD rows read inverse depth, computed once per pixel instead of once per tap.
+  const bool vectorised = c.simd && simd::enabled() && depth.isContinuous();
+  cv::Mat inv;
+  if (vectorised) {
+    inv.create(depth.size(), CV_32F);
+#pragma omp parallel for schedule(static)
+    for (int v = 0; v < depth.rows; ++v) detail::inverseDepthSimd(depth.ptr<float>(v), depth.cols, inv.ptr<float>(v));
+  }
 #pragma omp parallel for schedule(static)
   for (int v = 0; v < depth.rows; ++v) {
     float* o = out.ptr<float>(v);
     const bool inner_row = v >= R && v < depth.rows - R;
+    const int done = vectorised && inner_row
+                         ? detail::bilateralRowSimd(depth.ptr<float>(), inv.ptr<float>(), depth.cols, v, R, spatial.data(), inv_2sd, o)
+                         : 0;
     for (int u = 0; u < depth.cols; ++u) {
+      if (u == R && done > 0) u += done;  // filtered by the SIMD row
+      if (u >= depth.cols) break;
       const float d0 = depth.at<float>(v, u);
       if (!inner_row || u < R || u >= depth.cols - R || d0 <= 0.0f) {
         o[u] = bilateralDepthAt(depth, u, v, R, inv_2ss, inv_2sd);  // borders and invalid centres
@@ -97,9 +114,9 @@ cv::Mat bilateralFilterDepth(const cv::Mat& depth, const PreprocessConfig& c) {
         for (int x = -R; x <= R; ++x) {
           const float d = row[x];
           if (d <= 0.0f) continue;
-          const float inv = 1.0f / d, dr = (inv - inv0) * scale;
+          const float id = 1.0f / d, dr = (id - inv0) * scale;
           const float w = sw[x] * std::exp(-dr * dr * inv_2sd);
-          sum += w * inv;
+          sum += w * id;
           wsum += w;
         }
       }

@@ -19,6 +19,7 @@ struct PreprocessConfig {
   double bilateral_sigma_depth = 0.03; ///< metres
   double pyramid_depth_gate = 0.03;  ///< metres: 2x2 block members farther than this from the first valid one are dropped
   int levels = 3;                    ///< pyramid levels (fixed at 3 by the tracker)
+  bool simd = true;                  ///< SIMD bilateral filter rows (false: the scalar reference)
 };
 
 constexpr int kLevels = 3;
