@@ -112,7 +112,9 @@ RenderedModel SplatRenderer::renderPoints(const SurfelMap& map, const Pose& T_wc
   }
   out.index.create(H, W, CV_32S);
   out.centre_px.create(H, W, CV_32FC2);
+  out.confidence.create(H, W, CV_32F);
   out.levels[0].depth.create(H, W, CV_32F);
+  out.levels[0].normal.create(H, W, CV_32FC3);
 #pragma omp parallel for
   for (int y = 0; y < H; ++y) {
     for (int x = 0; x < W; ++x) {
@@ -120,6 +122,8 @@ RenderedModel SplatRenderer::renderPoints(const SurfelMap& map, const Pose& T_wc
       if (key == kEmpty) {
         out.index.at<int>(y, x) = -1;
         out.levels[0].depth.at<float>(y, x) = 0.0f;
+        out.confidence.at<float>(y, x) = 0.0f;
+        out.levels[0].normal.at<cv::Vec3f>(y, x) = cv::Vec3f(kNaN, kNaN, kNaN);
         continue;
       }
       const auto bits = static_cast<std::uint32_t>(key >> 32);
@@ -130,6 +134,9 @@ RenderedModel SplatRenderer::renderPoints(const SurfelMap& map, const Pose& T_wc
       out.levels[0].depth.at<float>(y, x) = z;
       const Eigen::Vector3f pc = Rcw * map.position[i] + tcw;
       out.centre_px.at<cv::Vec2f>(y, x) = cv::Vec2f(fx * pc.x() / pc.z() + cx, fy * pc.y() / pc.z() + cy);
+      out.confidence.at<float>(y, x) = map.confidence[i];
+      const Eigen::Vector3f& n = map.normal[i];
+      out.levels[0].normal.at<cv::Vec3f>(y, x) = cv::Vec3f(n.x(), n.y(), n.z());
     }
   }
   return out;

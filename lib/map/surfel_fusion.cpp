@@ -61,6 +61,11 @@ FusionStats SurfelFusion::fuse(SurfelMap& map, const preprocess::FramePyramid& f
   // Pass 1: each valid pixel looks for the surfel nearest its ray in a 3x3
   // window of the point index map, agreeing in depth and normal; a surfel
   // keeps the pixel nearest its projected centre.
+  // The window's surfels are read from the index map's planes (index,
+  // depth, normal, confidence, centre), not from the scattered surfel arrays.
+  const float stable_c = map.stableConfidence();
+  const cv::Mat& idx_depth = index_map.levels[0].depth;
+  const cv::Mat& idx_normal = index_map.levels[0].normal;
 #pragma omp parallel for schedule(static)
   for (int v = 0; v < H; ++v) {
     const float* zr = frame.raw_depth.ptr<float>(v);
@@ -72,31 +77,39 @@ FusionStats SurfelFusion::fuse(SurfelMap& map, const preprocess::FramePyramid& f
       const float win = depthWindow(config_, z);
       const Eigen::Vector3f n_w = R * Eigen::Vector3f(nr[u][0], nr[u][1], nr[u][2]);
       std::int64_t best = -1, best_stable = -1;
-      float best_d2 = 1e30f, best_stable_d2 = 1e30f;
+      float best_d2 = 1e30f, best_stable_d2 = 1e30f, best_conf = 0.0f;
       for (int dy = -1; dy <= 1; ++dy) {
         const int y = v + dy;
         if (y < 0 || y >= H) continue;
+        const int* irow = index_map.index.ptr<int>(y);
+        const float* drow = idx_depth.ptr<float>(y);
+        const float* crow = index_map.confidence.ptr<float>(y);
+        const auto* nrow = idx_normal.ptr<cv::Vec3f>(y);
+        const auto* prow = index_map.centre_px.ptr<cv::Vec2f>(y);
         for (int dx = -1; dx <= 1; ++dx) {
           const int x = u + dx;
           if (x < 0 || x >= W) continue;
-          const int j = index_map.index.at<int>(y, x);
+          const int j = irow[x];
           if (j < 0) continue;
-          const auto J = static_cast<std::size_t>(j);
-          const float dz = index_map.levels[0].depth.at<float>(y, x) - z;
+          const float conf = crow[x];
+          const bool stable = conf > stable_c;
+          const float dz = drow[x] - z;
           if (dz < -win) {
             // The model lies in front of what the sensor sees through it: free space violated.
-            if (dx == 0 && dy == 0 && config_.free_space_removal && !map.isStable(J)) doomed_[pix] = j;
+            if (dx == 0 && dy == 0 && config_.free_space_removal && !stable) doomed_[pix] = j;
             continue;
           }
-          if (dz > win || n_w.dot(map.normal[J]) < min_cos_normal) continue;  // another surface
-          const cv::Vec2f& c = index_map.centre_px.at<cv::Vec2f>(y, x);  // projected once, in the index map
+          const cv::Vec3f& nj = nrow[x];
+          if (dz > win || n_w.x() * nj[0] + n_w.y() * nj[1] + n_w.z() * nj[2] < min_cos_normal) continue;  // another surface
+          const cv::Vec2f& c = prow[x];  // projected once, in the index map
           const float du = c[0] - static_cast<float>(u), dv = c[1] - static_cast<float>(v);
           const float d2 = du * du + dv * dv;
-          if (d2 < best_d2 || (d2 == best_d2 && map.confidence[J] > map.confidence[static_cast<std::size_t>(best)])) {
+          if (d2 < best_d2 || (d2 == best_d2 && conf > best_conf)) {
             best_d2 = d2;
             best = j;
+            best_conf = conf;
           }
-          if (map.isStable(J) && d2 < best_stable_d2) {
+          if (stable && d2 < best_stable_d2) {
             best_stable_d2 = d2;
             best_stable = j;
           }
@@ -215,13 +228,20 @@ FusionStats SurfelFusion::fuse(SurfelMap& map, const preprocess::FramePyramid& f
       ++stats.merged;
     }
   }
-  // Owners (the only candidates left >= 0): re-file moved surfels in the
-  // spatial index and reset their owner slot for the next frame.
-  for (std::size_t pix = 0; pix < candidate_.size(); ++pix) {
-    if (candidate_[pix] < 0) continue;
-    const auto i = static_cast<std::size_t>(candidate_[pix]);
-    map.moved(i);
+  // Owners (the only candidates left >= 0): reset their owner slot for the
+  // next frame and find those that left their cell (in parallel), then
+  // re-file those few in the spatial index (serially, in pixel order).
+  const auto n_pix = static_cast<long>(candidate_.size());
+#pragma omp parallel for schedule(static)
+  for (long pix = 0; pix < n_pix; ++pix) {
+    const std::int64_t c = candidate_[static_cast<std::size_t>(pix)];
+    if (c < 0) continue;
+    const auto i = static_cast<std::size_t>(c);
     owner[i].store(kNoOwner, std::memory_order_relaxed);
+    if (!map.leftItsCell(i)) candidate_[static_cast<std::size_t>(pix)] = kCovered;
+  }
+  for (std::size_t pix = 0; pix < candidate_.size(); ++pix) {
+    if (candidate_[pix] >= 0) map.moved(static_cast<std::size_t>(candidate_[pix]));
   }
   stats.removed_stale = map.removeStaleUnstable(now);
   return stats;

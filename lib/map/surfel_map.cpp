@@ -107,6 +107,10 @@ void SurfelMap::remove(std::size_t i) {
   --alive_count_;
 }
 
+bool SurfelMap::leftItsCell(std::size_t i) const {
+  return cellOf(position[i], static_cast<float>(config_.cell_size)) != cell_[i];
+}
+
 void SurfelMap::moved(std::size_t i) {
   const CellKey key = cellOf(position[i], static_cast<float>(config_.cell_size));
   if (key == cell_[i]) return;

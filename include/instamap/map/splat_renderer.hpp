@@ -55,6 +55,7 @@ struct RenderedModel {
   cv::Mat instance;  ///< CV_32S instance label (level 0)
   cv::Mat colour;    ///< CV_8UC3 BGR (level 0)
   cv::Mat centre_px; ///< CV_32FC2 sub-pixel projection of the indexed surfel's centre (point index maps only)
+  cv::Mat confidence; ///< CV_32F the indexed surfel's confidence (point index maps only; 0 = empty)
   std::array<ModelLevel, preprocess::kLevels> levels;
   std::size_t surfels_considered = 0;  ///< after culling
 };
@@ -70,7 +71,9 @@ public:
 
   /// Index map for fusion: each surfel at the one pixel its centre projects
   /// to (nearest wins), so that neighbouring pixels can find their own surfel.
-  /// Fills index, centre_px and levels[0].depth (the surfel centre's z) only.
+  /// Fills index, centre_px, confidence, levels[0].depth (the surfel centre's
+  /// z) and levels[0].normal (world frame) only, so that fusion reads its
+  /// 3x3 windows from these planes instead of from scattered surfels.
   RenderedModel renderPoints(const SurfelMap& map, const Pose& camera_to_world, SurfelFilter filter, int now) const;
 
   const Intrinsics& intrinsics() const { return K_; }

@@ -66,6 +66,9 @@ public:
   void remove(std::size_t i);
   /// Call after changing position[i]: keeps the spatial index right.
   void moved(std::size_t i);
+  /// Whether position[i] has left the cell it is filed in (then moved(i)
+  /// must be called). Reads only: safe from several threads at once.
+  bool leftItsCell(std::size_t i) const;
   Surfel get(std::size_t i) const;
 
   std::size_t size() const { return alive_count_; }  ///< live surfels
@@ -75,6 +78,8 @@ public:
   const MapConfig& config() const { return config_; }
 
   bool isStable(std::size_t i) const { return confidence[i] > stable_; }
+  /// c_stable as the confidences' type: isStable(i) is confidence[i] > this.
+  float stableConfidence() const { return stable_; }
   /// Active at time `now`: updated within the window, or part of an object.
   bool isActive(std::size_t i, int now) const {
     return objectInstance(i) != 0 || now - last_update[i] <= config_.active_window;
