@@ -57,7 +57,15 @@ ModelLevel subsample(const ModelLevel& src) {
 
 SplatRenderer::SplatRenderer(const RenderConfig& config, const Intrinsics& K, int width, int height)
     : config_(config), K_(K), width_(width), height_(height),
-      zbuffer_(std::make_unique<std::atomic<std::uint64_t>[]>(static_cast<std::size_t>(width) * height)) {}
+      zbuffer_(std::make_unique<std::atomic<std::uint64_t>[]>(static_cast<std::size_t>(width) * height)) {
+  // Each pixel's ray (x, y, 1), divided out once instead of per splatted pixel.
+  const float fx = static_cast<float>(K_.fx), fy = static_cast<float>(K_.fy), cx = static_cast<float>(K_.cx),
+              cy = static_cast<float>(K_.cy);
+  ray_x_.resize(static_cast<std::size_t>(width));
+  ray_y_.resize(static_cast<std::size_t>(height));
+  for (int x = 0; x < width; ++x) ray_x_[static_cast<std::size_t>(x)] = (static_cast<float>(x) - cx) / fx;
+  for (int y = 0; y < height; ++y) ray_y_[static_cast<std::size_t>(y)] = (static_cast<float>(y) - cy) / fy;
+}
 
 void SplatRenderer::cull(const SurfelMap& map, const Pose& T_wc, RenderedModel& out) const {
   // The frustum as five planes (near and four sides, inward normals) plus the
@@ -172,10 +180,11 @@ RenderedModel SplatRenderer::render(const SurfelMap& map, const Pose& T_wc, Surf
     const float rp = std::min(static_cast<float>(max_r), r * fx / pc.z());
     const int u0 = std::max(0, static_cast<int>(std::ceil(u - rp))), u1 = std::min(W - 1, static_cast<int>(std::floor(u + rp)));
     const int v0 = std::max(0, static_cast<int>(std::ceil(v - rp))), v1 = std::min(H - 1, static_cast<int>(std::floor(v + rp)));
+    if (nc.dot(pc) >= 0.0f) continue;  // back-facing: rayDiscDepth rejects every pixel
     for (int y = v0; y <= v1; ++y) {
-      const float ry = (static_cast<float>(y) - cy) / fy;
+      const float ry = ray_y_[static_cast<std::size_t>(y)];
       for (int x = u0; x <= u1; ++x) {
-        const float rx = (static_cast<float>(x) - cx) / fx;
+        const float rx = ray_x_[static_cast<std::size_t>(x)];
         const float z = rayDiscDepth(rx, ry, pc, nc, r);
         if (z > 0.0f) atomicMin(zbuffer_[static_cast<std::size_t>(y * W + x)], pack(z, i));
       }

@@ -87,6 +87,7 @@ private:
   int width_, height_;
   mutable std::unique_ptr<std::atomic<std::uint64_t>[]> zbuffer_;
   mutable std::vector<std::uint32_t> candidates_;
+  std::vector<float> ray_x_, ray_y_;  ///< (x - cx) / fx per column, (y - cy) / fy per row
 };
 
 }  // namespace instamap::map
