@@ -32,6 +32,9 @@ instamap_test(test_semantics LABELS unit SOURCES
   semantics/instance_association_test.cpp semantics/instance_table_test.cpp semantics/instance_extent_test.cpp semantics/geometric_outline_test.cpp semantics/instance_fusion_test.cpp
   semantics/boundary_refinement_test.cpp semantics/segmenter_test.cpp)
 instamap_test(test_pipeline LABELS unit SOURCES pipeline/mapper_test.cpp)
+# The mapper's tests once more on the scalar reference kernels (INSTAMAP_SIMD=scalar, util/simd.hpp).
+add_test(NAME simd.scalar_reference_mapper COMMAND test_pipeline)
+set_tests_properties(simd.scalar_reference_mapper PROPERTIES ENVIRONMENT INSTAMAP_SIMD=scalar LABELS unit)
 instamap_test(test_loop LABELS unit SOURCES loop/relocalisation_test.cpp)
 instamap_test(test_report LABELS unit SOURCES report/view_page_test.cpp report/map_views_test.cpp)
 # The viewer page in headless Chromium (docs/viewer.md): label "browser".

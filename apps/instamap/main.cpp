@@ -6,6 +6,7 @@
 #include <iostream>
 #include <string>
 
+#include "instamap/util/simd.hpp"
 #include "args.hpp"
 #include "commands.hpp"
 #include "instamap/core/error.hpp"
@@ -57,6 +58,7 @@ int main(int argc, char** argv) {
   for (const auto& c : kCommands) {
     if (name != c.name) continue;
     try {
+      instamap::simd::enabled();  // a bad INSTAMAP_SIMD fails before any work
       return c.run(args);
     } catch (const instamap::cli::UsageError& e) {
       std::cerr << "instamap " << name << ": " << e.what() << '\n';

@@ -1,3 +1,4 @@
+#include "instamap/util/simd.hpp"
 #include "instamap/pipeline/mapper.hpp"
 
 #include <chrono>
@@ -22,6 +23,7 @@ namespace {
 
 const MapperConfig& checkedConfig(const MapperConfig& config, int width, int height) {
   validateConfig(config);
+  simd::enabled();  // reads INSTAMAP_SIMD: an unknown value fails here, before any frame
   if (const std::string p = imageSizeProblem(width, height); !p.empty()) throw InputError("Mapper: " + p);
   return config;
 }

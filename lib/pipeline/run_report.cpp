@@ -1,3 +1,4 @@
+#include "instamap/util/simd.hpp"
 #include "instamap/pipeline/run_report.hpp"
 
 #include <algorithm>
@@ -162,6 +163,13 @@ json::Value RunReport::toJson(const Mapper& mapper, bool interrupted) const {
   t.set("track_plus_fuse", stats(tf));
   t.set("total", stats(total));
   j.set("time_per_frame_ms", t);
+  // The SIMD target the kernels dispatched to on this CPU (util/simd.hpp).
+  json::Value simd;
+  simd.set("target", simd::dispatchedTarget());
+  simd.set("compiled", simd::compiledTargets());
+  simd.set("tracker", mapper.config().tracker.simd && simd::enabled());
+  simd.set("bilateral_filter", mapper.config().preprocess.simd && simd::enabled());
+  j.set("simd", simd);
   j.set("rgb_weight", mapper.rgbWeight().describe());
   j.set("config", configToJson(mapper.config()));
   return j;

@@ -52,6 +52,11 @@ cli_test(ate_bad_line EXIT 1 STDERR "rgb.txt:4: expected 8 columns" FIXTURES syn
 cli_test(ate_time_mismatch EXIT 1 STDERR "at least 3 are needed" FIXTURES synth
          CMD eval ate ${W}/seq/groundtruth.txt ${W}/seq/groundtruth.txt --offset 100)
 cli_test(demo_small EXIT 0 STDOUT "ATE RMSE +0\\.0[0-9]+ m \\(12 pairs\\)" CMD demo --work ${W}/demo --frames 12)
+# The scalar reference kernels (util/simd.hpp): CI runs them as well as the dispatched SIMD ones.
+cli_test(demo_scalar_kernels EXIT 0 STDOUT "ATE RMSE +0\\.0[0-9]+ m \\(12 pairs\\)" CMD demo --work ${W}/demo_scalar --frames 12)
+set_tests_properties(cli.demo_scalar_kernels PROPERTIES ENVIRONMENT INSTAMAP_SIMD=scalar)
+cli_test(simd_unknown_target EXIT 1 STDERR "INSTAMAP_SIMD=bogus: unknown; use auto, scalar or one of" CMD demo --work ${W}/demo_bogus --frames 3)
+set_tests_properties(cli.simd_unknown_target PROPERTIES ENVIRONMENT INSTAMAP_SIMD=bogus)
 cli_test(help_run EXIT 0 STDOUT "usage: instamap run" CMD run --help)
 cli_test(run_print_config EXIT 0 STDOUT "\"tracker\": \\{" CMD run --print-config)
 cli_test(run_describe_config EXIT 0 STDOUT "tracker.icp_max_distance" CMD run --describe-config)

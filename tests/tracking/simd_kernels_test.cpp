@@ -144,8 +144,12 @@ TEST_F(SimdTargets, TrackedPosesAgreeWithTheReference) {
     const auto vec = tracking::JointTracker(c).track(s.frame, s.model, s.last, w_rgb);
     ASSERT_FALSE(ref.lost) << ref.reason;
     ASSERT_FALSE(vec.lost) << vec.reason;
-    EXPECT_LT((vec.pose.translation() - ref.pose.translation()).norm(), 2e-5) << w_rgb;  // 0.02 mm
-    EXPECT_LT(rotationAngle(vec.pose.inverse() * ref.pose), 1e-5) << w_rgb;
+    // Both stop once |xi| < convergence (1e-4: 0.1 mm, 1e-4 rad), so they can
+    // differ by up to one such step; float rounding alone moves them far less.
+    const double tol = c.convergence;
+    EXPECT_LT((vec.pose.translation() - ref.pose.translation()).norm(), tol) << w_rgb;
+    EXPECT_LT(rotationAngle(vec.pose.inverse() * ref.pose), tol) << w_rgb;
+    EXPECT_NEAR(static_cast<double>(vec.icp_inliers), static_cast<double>(ref.icp_inliers), 2e-3 * static_cast<double>(ref.icp_inliers));
   }
 }
 
