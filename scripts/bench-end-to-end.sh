@@ -25,13 +25,16 @@ mkdir -p "$out"
 [ -f "$out/synthetic/groundtruth.txt" ] || "$bin" synth "$out/synthetic" --frames 300 --seed 1 > /dev/null
 run() {  # name sequence [extra args]
   local name=$1 seq=$2; shift 2
-  "$bin" run "$seq" --out "$out/$name" --overwrite --threads 2 --quiet "$@"
+  "$bin" run "$seq" --out "$out/$name" --overwrite --threads "${THREADS:-2}" --quiet "$@"
   "$bin" eval ate "$seq/groundtruth.txt" "$out/$name/trajectory.txt" --json "$out/$name/ate.json" > /dev/null
 }
 run synthetic_run "$out/synthetic"  # outputs beside, not inside, the sequence
 run fr1_desk "$data/tum_fr1_desk_9"
 run 7scenes "$data/7scenes_redkitchen_0000-0599"
 run 7scenes_icp "$data/7scenes_redkitchen_0000-0599" --rgb-weight const:0
+# Issue 11: the same frames on the scalar reference kernels, and on one thread.
+INSTAMAP_SIMD=scalar run 7scenes_scalar "$data/7scenes_redkitchen_0000-0599"
+THREADS=1 run 7scenes_1thread "$data/7scenes_redkitchen_0000-0599"
 /usr/bin/python3 "$root/bench/open3d_odometry.py" "$data/7scenes_redkitchen_0000-0599" --out "$out/open3d_7scenes.txt" \
   | tee "$out/open3d.txt"
 "$bin" eval ate "$data/7scenes_redkitchen_0000-0599/groundtruth.txt" "$out/open3d_7scenes.txt" --json "$out/open3d_ate.json" > /dev/null
@@ -64,4 +67,18 @@ print(f"| frame time frames 500-599 / frames 50-150 | {late/early:.2f} ({late:.1
 r = rep("7scenes")
 print(f"| surfels after 600 frames (stable) | {r['surfels']['total']} ({r['surfels']['stable']}) | |")
 print(f"| peak resident memory | {r['peak_resident_bytes']/2**20:.0f} MiB | |")
+# Issue 11: the SLAM frame (preprocess + predict + track + fuse) per configuration.
+def slam(name):
+    rows = list(csv.DictReader(open(f"{out}/{name}/frame_times.csv")))
+    return [float(x["preprocess_ms"]) + float(x["predict_ms"]) + float(x["track_ms"]) + float(x["fuse_ms"]) for x in rows]
+def p95(v): return sorted(v)[int(0.95 * (len(v) - 1))]
+print()
+print(f"SIMD target dispatched: {r['simd']['target']} (compiled: {r['simd']['compiled']})")
+print()
+print("| 7-Scenes 600 frames | SLAM frame median | p95 | frames 500-599 / 50-150 | vs Open3D | ATE |")
+print("|---|---|---|---|---|---|")
+for name, label in [("7scenes", "SIMD, 2 threads"), ("7scenes_1thread", "SIMD, 1 thread"), ("7scenes_scalar", "scalar reference, 2 threads")]:
+    v = slam(name)
+    e, l = statistics.median(v[50:150]), statistics.median(v[-100:])
+    print(f"| {label} | {statistics.median(v):.1f} ms | {p95(v):.1f} ms | {l/e:.2f} ({l:.1f} / {e:.1f} ms) | {o3d_ms/statistics.median(v):.2f}x | {ate(name)*1000:.2f} mm |")
 PY
