@@ -41,8 +41,11 @@ set_tests_properties(simd.scalar_reference_mapper PROPERTIES ENVIRONMENT INSTAMA
 # KNOWN DEFECT (issue 12, 2026-12-15): under the sanitizer build (-O1) with the AVX3
 # kernels, the 45-frame-gap test does not resume tracking; with AVX2, SSE4 and the
 # scalar reference it does, and in the release build with AVX3 too. The float-lane
-# tracker's last-digit differences flip a relocalisation decision: the acceptance is
-# fragile, not the kernel wrong (the kernels match their references in this build).
+# tracker's last-digit differences change where frame 70 (the first after the gap)
+# converges: ICP residual 1.1x the recent frames', pairs 0.62x, photometric residual
+# 2.2x. The lost-frame rule needs the ICP residual above 1.25x, so the frame is fused
+# at a wrong pose and the map is spoiled. The acceptance is fragile, not the kernel
+# wrong (the kernels match their references in this build).
 # Until that is fixed, the sanitizer build runs these tests on the scalar reference.
 if(INSTAMAP_SANITIZE)
   instamap_test(test_loop LABELS unit ENV INSTAMAP_SIMD=scalar SOURCES loop/relocalisation_test.cpp)
