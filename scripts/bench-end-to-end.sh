@@ -4,7 +4,8 @@
 # 600 7-Scenes frames, and Open3D's frame-to-frame RGB-D odometry (hybrid
 # term, defaults; Debian's python3-open3d, installed here if missing) on the
 # same 7-Scenes frames. Prints the Markdown table for docs/benchmarks.md and
-# writes it to build/bench-e2e/table.md, with the raw outputs beside it.
+# writes it to build/bench-e2e/table.md, with the raw outputs and the per-frame
+# time plot (frame_times.png, as docs/img/frame_times_7scenes.png) beside it.
 # Usage: scripts/bench-end-to-end.sh [DATA_DIR]
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
@@ -39,6 +40,8 @@ THREADS=1 run 7scenes_1thread "$data/7scenes_redkitchen_0000-0599"
   | tee "$out/open3d.txt"
 "$bin" eval ate "$data/7scenes_redkitchen_0000-0599/groundtruth.txt" "$out/open3d_7scenes.txt" --json "$out/open3d_ate.json" > /dev/null
 
+"$root/build/release/bench/instamap_bench_frame_time_plot" "$out/frame_times.png" \
+  "SIMD, 2 threads=$out/7scenes" "SIMD, 1 thread=$out/7scenes_1thread" "scalar reference, 2 threads=$out/7scenes_scalar"
 /usr/bin/python3 - "$out" <<'PY' | tee "$out/table.md"
 import csv, json, statistics, sys
 out = sys.argv[1]
