@@ -98,3 +98,9 @@ set_source_files_properties(tracking/rgb_weight.cpp PROPERTIES COMPILE_DEFINITIO
 set_source_files_properties(${CMAKE_CURRENT_BINARY_DIR}/view_assets.cpp PROPERTIES INCLUDE_DIRECTORIES ${CMAKE_CURRENT_SOURCE_DIR}/report)
 set_source_files_properties(eval/reconstruction_error.cpp PROPERTIES COMPILE_OPTIONS "-Wno-array-bounds")
 set_target_properties(instamap PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
+# Clang 14 crashes (X86 instruction selection in the AVX3 variant) compiling the
+# Gauss-Newton rows with debug info and the fuzz build's sanitizers together;
+# without debug info for this one file it compiles. The fuzz targets do not run it.
+if(INSTAMAP_FUZZ AND CMAKE_CXX_COMPILER_ID MATCHES "Clang" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 15)
+  set_source_files_properties(tracking/gauss_newton_simd.cpp PROPERTIES COMPILE_OPTIONS "-g0")
+endif()
