@@ -6,10 +6,10 @@
 #include <iostream>
 #include <string>
 
-#include "instamap/util/simd.hpp"
 #include "args.hpp"
 #include "commands.hpp"
 #include "instamap/core/error.hpp"
+#include "instamap/util/simd.hpp"
 
 namespace {
 

@@ -1,10 +1,10 @@
-#include "instamap/util/simd.hpp"
 #include "instamap/pipeline/mapper.hpp"
 
 #include <chrono>
 
 #include "instamap/core/error.hpp"
 #include "instamap/core/se3.hpp"
+#include "instamap/util/simd.hpp"
 
 namespace instamap::pipeline {
 namespace {

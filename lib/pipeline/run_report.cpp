@@ -1,4 +1,3 @@
-#include "instamap/util/simd.hpp"
 #include "instamap/pipeline/run_report.hpp"
 
 #include <algorithm>
@@ -9,6 +8,7 @@
 #include "instamap/core/error.hpp"
 #include "instamap/util/atomic_file.hpp"
 #include "instamap/eval/trajectory_metrics.hpp"
+#include "instamap/util/simd.hpp"
 
 namespace instamap::pipeline {
 

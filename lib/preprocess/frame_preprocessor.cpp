@@ -99,8 +99,7 @@ cv::Mat bilateralFilterDepth(const cv::Mat& depth, const PreprocessConfig& c) {
                          ? detail::bilateralRowSimd(depth.ptr<float>(), inv.ptr<float>(), depth.cols, v, R, spatial.data(), inv_2sd, o)
                          : 0;
     for (int u = 0; u < depth.cols; ++u) {
-      if (u == R && done > 0) u += done;  // filtered by the SIMD row
-      if (u >= depth.cols) break;
+      if (u >= R && u < R + done) continue;  // filtered by the SIMD row
       const float d0 = depth.at<float>(v, u);
       if (!inner_row || u < R || u >= depth.cols - R || d0 <= 0.0f) {
         o[u] = bilateralDepthAt(depth, u, v, R, inv_2ss, inv_2sd);  // borders and invalid centres

@@ -50,6 +50,17 @@ int RowSystem(const GaussNewtonInputs& in, int v, double* acc) {
       a[21 + i] = hn::MulAdd(wJ, r, a[21 + i]);
     }
   };
+  // J = [g, p x g] for a world-frame gradient g (Eqs. 2 and 4 share this
+  // form: g is the model normal for ICP, dr/dp for the photometric term),
+  // zero on masked lanes.
+  auto pointJacobian = [&](hn::Mask<decltype(d)> ok, V px, V py, V pz, V gx, V gy, V gz, V (&J)[6]) {
+    J[0] = hn::IfThenElseZero(ok, gx);
+    J[1] = hn::IfThenElseZero(ok, gy);
+    J[2] = hn::IfThenElseZero(ok, gz);
+    J[3] = hn::IfThenElseZero(ok, hn::Sub(hn::Mul(py, gz), hn::Mul(pz, gy)));
+    J[4] = hn::IfThenElseZero(ok, hn::Sub(hn::Mul(pz, gx), hn::Mul(px, gz)));
+    J[5] = hn::IfThenElseZero(ok, hn::Sub(hn::Mul(px, gy), hn::Mul(py, gx)));
+  };
   auto bilinear = [&](const float* img, decltype(hn::Set(di, 0)) i00, V ax, V ay) {
     const V p00 = hn::GatherIndex(d, img, i00), p01 = hn::GatherIndex(d, img, hn::Add(i00, onei));
     const V p10 = hn::GatherIndex(d, img, hn::Add(i00, MWi)), p11 = hn::GatherIndex(d, img, hn::Add(hn::Add(i00, MWi), onei));
@@ -104,12 +115,8 @@ int RowSystem(const GaussNewtonInputs& in, int v, double* acc) {
       if (!hn::AllFalse(d, ok)) {
         const V r = hn::IfThenElseZero(ok, hn::MulAdd(nmx, dx, hn::MulAdd(nmy, dy, hn::Mul(nmz, dz))));
         if (use_icp) {
-          const V J[6] = {hn::IfThenElseZero(ok, nmx),
-                          hn::IfThenElseZero(ok, nmy),
-                          hn::IfThenElseZero(ok, nmz),
-                          hn::IfThenElseZero(ok, hn::Sub(hn::Mul(py, nmz), hn::Mul(pz, nmy))),
-                          hn::IfThenElseZero(ok, hn::Sub(hn::Mul(pz, nmx), hn::Mul(px, nmz))),
-                          hn::IfThenElseZero(ok, hn::Sub(hn::Mul(px, nmy), hn::Mul(py, nmx)))};
+          V J[6];
+          pointJacobian(ok, px, py, pz, nmx, nmy, nmz, J);
           add(J, r, w_icp);
         }
         a[kIcpSq] = hn::MulAdd(r, r, a[kIcpSq]);
@@ -126,10 +133,10 @@ int RowSystem(const GaussNewtonInputs& in, int v, double* acc) {
                                               hn::And(hn::Lt(mu, mu_end), hn::Lt(mv, mv_end)))));
     if (hn::AllFalse(d, ok)) continue;
     {
-      const auto mi = hn::IfThenElseZero(hn::RebindMask(di, ok), m);
-      const auto mi_ok = hn::RebindMask(di, ok);
-      const auto left = hn::IfThenElseZero(mi_ok, hn::Sub(mi, onei)), right = hn::IfThenElseZero(mi_ok, hn::Add(mi, onei));
-      const auto up = hn::IfThenElseZero(mi_ok, hn::Sub(mi, MWi)), down = hn::IfThenElseZero(mi_ok, hn::Add(mi, MWi));
+      // Neighbour indices only on lanes inside the border (others read pixel 0).
+      const auto inside = hn::RebindMask(di, ok);
+      const auto left = hn::IfThenElseZero(inside, hn::Sub(m, onei)), right = hn::IfThenElseZero(inside, hn::Add(m, onei));
+      const auto up = hn::IfThenElseZero(inside, hn::Sub(m, MWi)), down = hn::IfThenElseZero(inside, hn::Add(m, MWi));
       const V dl = hn::GatherIndex(d, in.model_depth, left), dr = hn::GatherIndex(d, in.model_depth, right);
       const V du = hn::GatherIndex(d, in.model_depth, up), dd = hn::GatherIndex(d, in.model_depth, down);
       ok = hn::And(ok, hn::And(hn::And(hn::Gt(dl, zero), hn::Gt(dr, zero)), hn::And(hn::Gt(du, zero), hn::Gt(dd, zero))));
@@ -155,12 +162,8 @@ int RowSystem(const GaussNewtonInputs& in, int v, double* acc) {
     const V ax_ = hn::MulAdd(gpx, c00, hn::MulAdd(gpy, c10, hn::Mul(gpz, c20)));
     const V ay_ = hn::MulAdd(gpx, c01, hn::MulAdd(gpy, c11, hn::Mul(gpz, c21)));
     const V az_ = hn::MulAdd(gpx, c02, hn::MulAdd(gpy, c12, hn::Mul(gpz, c22)));
-    const V J[6] = {hn::IfThenElseZero(ok, ax_),
-                    hn::IfThenElseZero(ok, ay_),
-                    hn::IfThenElseZero(ok, az_),
-                    hn::IfThenElseZero(ok, hn::Sub(hn::Mul(py, az_), hn::Mul(pz, ay_))),
-                    hn::IfThenElseZero(ok, hn::Sub(hn::Mul(pz, ax_), hn::Mul(px, az_))),
-                    hn::IfThenElseZero(ok, hn::Sub(hn::Mul(px, ay_), hn::Mul(py, ax_)))};
+    V J[6];
+    pointJacobian(ok, px, py, pz, ax_, ay_, az_, J);
     // Huber: 1 inside k, k / |r| outside.
     const V ar = hn::Abs(r);
     const V huber = hn::IfThenElse(hn::Le(ar, huber_k), one, hn::Div(huber_k, hn::Max(ar, huber_k)));

@@ -17,20 +17,17 @@ namespace {
 /// from best to worst by increasing bit).
 std::int64_t best(std::int64_t targets) { return targets & -targets; }
 
-struct Selection {
-  bool scalar = false;
-};
-
-/// Reads INSTAMAP_SIMD once and caps Highway's targets accordingly. Highway's
-/// choice of target is itself process-wide state, so this is too.
-const Selection& selection() {
-  static Selection s;
+/// Reads INSTAMAP_SIMD once and caps Highway's targets accordingly; true when
+/// it asks for the scalar references. Highway's choice of target is itself
+/// process-wide state, so this is too.
+bool scalarRequested() {
+  static bool scalar = false;
   static std::once_flag once;
   std::call_once(once, [] {
     const char* env = std::getenv("INSTAMAP_SIMD");
     if (env == nullptr || *env == '\0' || std::strcmp(env, "auto") == 0) return;
     if (std::strcmp(env, "scalar") == 0) {
-      s.scalar = true;
+      scalar = true;
       return;
     }
     for (std::int64_t t = HWY_TARGETS; t != 0; t &= t - 1) {
@@ -42,12 +39,12 @@ const Selection& selection() {
     }
     throw InputError("INSTAMAP_SIMD=" + std::string(env) + ": unknown; use auto, scalar or one of " + compiledTargets());
   });
-  return s;
+  return scalar;
 }
 
 }  // namespace
 
-bool enabled() { return !selection().scalar; }
+bool enabled() { return !scalarRequested(); }
 
 std::string dispatchedTarget() {
   if (!enabled()) return "scalar";
