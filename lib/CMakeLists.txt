@@ -74,6 +74,7 @@ add_library(instamap
   report/view_page.cpp
   loop/fern_database.cpp
   loop/relocaliser.cpp
+  loop/deformation_graph.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/view_assets.cpp
 )
 add_library(instamap::instamap ALIAS instamap)
@@ -85,6 +86,7 @@ target_include_directories(instamap PUBLIC
 target_link_libraries(instamap
   PUBLIC Eigen3::Eigen opencv_core opencv_imgproc opencv_imgcodecs
   PRIVATE opencv_features2d opencv_calib3d  # relocalisation: ORB features, PnP RANSAC
+          Ceres::ceres  # the deformation graph of loop closure (sparse normal Cholesky)
           hwy::hwy  # Highway: SIMD kernels with runtime dispatch (util/simd.hpp)
           OpenMP::OpenMP_CXX Threads::Threads $<BUILD_INTERFACE:instamap_strict_options>
           # PCL (kd-tree, ICP) is private: only the reconstruction evaluation uses it.
