@@ -9,8 +9,8 @@
 namespace instamap::cli {
 
 int cmdSynth(const ArgList& argv) {
-  std::string out, noise = "kinect", stretches, detector = "under";
-  double start_angle = synth::CameraPathConfig{}.start_angle;
+  std::string out, noise = "kinect", stretches, detector = "under", path = "orbit";
+  double start_angle = synth::CameraPathConfig{}.start_angle, calibration_error = 0.0;
   int frames = 300, seed = 1, width = 640, height = 480;
   Args a("synth", "Render the built-in furnished room along a hand-held camera path as a TUM RGB-D\n"
                   "sequence with ground-truth poses, instance labels, object models and simulated\n"
@@ -24,6 +24,10 @@ int cmdSynth(const ArgList& argv) {
       .option("--stretches", "KINDS", "hard photometric stretches, comma-separated: exposure,blur,low-texture\n"
               "(about a third of 20-frame blocks; listed in stretches.txt)", &stretches)
       .option("--start-angle", "RAD", "azimuth of the camera orbit at frame 0", &start_angle)
+      .option("--path", "orbit|loop", "orbit: the open hand-held orbit (a full turn takes about 1180 frames);\n"
+              "loop: one full turn in --frames frames that returns exactly to its start pose", &path)
+      .option("--calibration-error", "F", "relative error of the focal lengths written into camera.txt (images use\n"
+              "the true ones), e.g. 0.01: a miscalibrated camera, so that tracking drifts", &calibration_error)
       .option("--detector", "under|bleed|coarse",
               "error model of the simulated predictions: under-segmenting soft masks, masks bleeding 3 px\n"
               "outwards, or Mask R-CNN-like 28x28 masks upsampled to the box", &detector);
@@ -38,6 +42,10 @@ int cmdSynth(const ArgList& argv) {
   cfg.width = width;
   cfg.height = height;
   cfg.path.start_angle = start_angle;
+  if (path == "loop") cfg.path.loop_period = frames / cfg.fps;
+  else if (path != "orbit") throw UsageError("--path: expected orbit or loop, got '" + path + "'");
+  if (!(calibration_error >= -0.5 && calibration_error <= 0.5)) throw UsageError("--calibration-error: must be in [-0.5, 0.5]");
+  cfg.calibration_error = calibration_error;
   try {
     cfg.detector = synth::detectorModel(detector);
   } catch (const std::invalid_argument& e) {
@@ -55,7 +63,7 @@ int cmdSynth(const ArgList& argv) {
   }
   const auto s = synth::writeSyntheticSequence(out, cfg);
   std::cout << "synthetic sequence: " << s.dir.string() << "\n  frames " << s.frames << " (" << width << "x" << height
-            << ", noise " << noise << ", seed " << seed << ", detector " << detector << ")\n  objects " << s.objects << ", simulated detections "
+            << ", path " << path << ", noise " << noise << ", seed " << seed << ", detector " << detector << ")\n  objects " << s.objects << ", simulated detections "
             << s.detections << "\n  written in " << s.seconds << " s\n";
   return 0;
 }

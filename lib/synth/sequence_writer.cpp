@@ -117,7 +117,8 @@ SynthSummary writeSyntheticSequence(const fs::path& out, const SynthConfig& cfg)
   {
     util::AtomicFile cam(out / "camera.txt");
     cam.stream().precision(10);
-    cam.stream() << rc.K.fx << ' ' << rc.K.fy << ' ' << rc.K.cx << ' ' << rc.K.cy << ' ' << rc.depth_units_per_metre << '\n';
+    const double f = 1.0 + cfg.calibration_error;  // the camera as the user believes it to be
+    cam.stream() << f * rc.K.fx << ' ' << f * rc.K.fy << ' ' << rc.K.cx << ' ' << rc.K.cy << ' ' << rc.depth_units_per_metre << '\n';
     cam.commit();
   }
   {

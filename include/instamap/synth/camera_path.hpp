@@ -12,6 +12,10 @@ struct CameraPathConfig {
   double angular_speed = 0.16;   ///< azimuth rate (rad/s)
   double jitter_position = 0.008;  ///< hand-held shake amplitude (m)
   double jitter_rotation = 0.006;  ///< hand-held shake amplitude (rad)
+  /// 0: an open orbit at angular_speed. > 0: a closed loop of this many
+  /// seconds: one full turn, every slow change and shake rounded to a whole
+  /// number of periods, so that the camera returns exactly to its start pose.
+  double loop_period = 0.0;
 };
 
 /// Camera-to-world pose at time t (seconds), TUM camera axes (x right, y down,

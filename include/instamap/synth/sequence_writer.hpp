@@ -22,6 +22,10 @@ struct SynthConfig {
   double start_time = 1000000000.0;  ///< timestamp of frame 0 (s)
   bool write_predictions = true;
   CameraPathConfig path;
+  /// Relative error of the focal lengths written into camera.txt (the images
+  /// are rendered with the true ones): 0.01 makes a tracker using camera.txt
+  /// drift as a slightly miscalibrated real camera does. [-0.5, 0.5]
+  double calibration_error = 0.0;
   DetectorSimConfig detector;
   KinectNoiseConfig kinect;
   StretchConfig stretches;      ///< hard photometric stretches (off by default); listed in stretches.txt
