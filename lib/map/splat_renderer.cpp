@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <stdexcept>
 #include <limits>
 
 #include <opencv2/imgproc.hpp>
@@ -30,6 +31,7 @@ bool passes(const SurfelMap& map, std::size_t i, SurfelFilter filter, int now) {
   switch (filter) {
     case SurfelFilter::StableActive: return map.isStable(i) && map.isActive(i, now);
     case SurfelFilter::Active: return map.isActive(i, now);
+    case SurfelFilter::StableInactive: return map.isStable(i) && !map.isActive(i, now);
     case SurfelFilter::All: return true;
   }
   return true;
@@ -151,7 +153,10 @@ RenderedModel SplatRenderer::renderPoints(const SurfelMap& map, const Pose& T_wc
 }
 
 RenderedModel SplatRenderer::render(const SurfelMap& map, const Pose& T_wc, SurfelFilter filter, int now,
-                                    bool pyramid) const {
+                                    bool pyramid, const cv::Mat* occluder, float occluder_margin) const {
+  if (occluder && (occluder->type() != CV_32F || occluder->rows != height_ || occluder->cols != width_)) {
+    throw std::invalid_argument("SplatRenderer::render: the occluder must be CV_32F at the render size");
+  }
   RenderedModel out;
   out.pose = T_wc;
   const int W = width_, H = height_, N = W * H;
@@ -202,7 +207,15 @@ RenderedModel SplatRenderer::render(const SurfelMap& map, const Pose& T_wc, Surf
 #pragma omp parallel for
   for (int y = 0; y < H; ++y) {
     for (int x = 0; x < W; ++x) {
-      const std::uint64_t key = zbuffer_[static_cast<std::size_t>(y * W + x)].load(std::memory_order_relaxed);
+      std::uint64_t key = zbuffer_[static_cast<std::size_t>(y * W + x)].load(std::memory_order_relaxed);
+      if (key != kEmpty && occluder) {
+        // Hidden behind what the occluder (a measured depth) sees in front of it.
+        const float d = occluder->at<float>(y, x);
+        float zk;
+        const auto zbits = static_cast<std::uint32_t>(key >> 32);
+        std::memcpy(&zk, &zbits, sizeof zk);
+        if (d > 0.0f && zk > d + occluder_margin) key = kEmpty;
+      }
       if (key == kEmpty) {
         out.index.at<int>(y, x) = -1;
         out.instance.at<int>(y, x) = 0;

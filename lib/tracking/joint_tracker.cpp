@@ -181,6 +181,7 @@ TrackResult JointTracker::track(const preprocess::FramePyramid& live, const map:
       Eigen::Matrix<double, 6, 1> b;
       buildSystem(live.levels[L], model.levels[L], model.pose, T, w_rgb, sigma, A, b, icp_n, rgb_n, icp_sq, rgb_sq, w_icp);
       ++res.iterations;
+      if (l == 0) res.information = A;
       if ((w_icp > 0.0 ? icp_n : 0) + rgb_n < 12) break;  // nothing to align at this level
       // Robust scale from the RMS of this iteration's residuals (not from their count).
       if (rgb_n > 0) sigma = std::max(1e-3, std::sqrt(rgb_sq / static_cast<double>(rgb_n)));

@@ -26,6 +26,7 @@ struct RenderConfig {
 enum class SurfelFilter {
   StableActive,  ///< model prediction for tracking
   Active,        ///< fusion association (stable and unstable)
+  StableInactive,  ///< loop closure: stable surfels outside the active window
   All            ///< evaluation (everything, e.g. the final map)
 };
 
@@ -65,9 +66,13 @@ public:
   SplatRenderer(const RenderConfig& config, const Intrinsics& K, int width, int height);
 
   /// Renders discs at level 0 (and, with pyramid, subsamples levels 1..2
-  /// with intensity gradients, as tracking needs).
+  /// with intensity gradients, as tracking needs). With an occluder (a
+  /// CV_32F depth image at the render size, 0 = unknown), pixels whose
+  /// rendered depth lies more than occluder_margin behind it are left empty:
+  /// surfaces the camera cannot see there (loop closure renders the
+  /// inactive map behind the measured frame).
   RenderedModel render(const SurfelMap& map, const Pose& camera_to_world, SurfelFilter filter, int now,
-                       bool pyramid) const;
+                       bool pyramid, const cv::Mat* occluder = nullptr, float occluder_margin = 0.0f) const;
 
   /// Index map for fusion: each surfel at the one pixel its centre projects
   /// to (nearest wins), so that neighbouring pixels can find their own surfel.

@@ -33,6 +33,9 @@ struct TrackResult {
   int iterations = 0;
   std::size_t icp_inliers = 0, rgb_inliers = 0;
   double icp_rmse = 0.0, rgb_rmse = 0.0;
+  /// The last finest-level Gauss-Newton matrix sum w J^T J (twist order:
+  /// translation, rotation): how well the data pin each direction down.
+  Eigen::Matrix<double, 6, 6> information = Eigen::Matrix<double, 6, 6>::Zero();
 };
 
 class JointTracker {
