@@ -165,6 +165,38 @@ std::vector<Relocaliser::Candidate> Relocaliser::candidates(const FernCode& code
   return out;
 }
 
+std::optional<Relocaliser::Candidate> Relocaliser::loopCandidate(const FernCode& code, const cv::Mat& bgr,
+                                                                 int before_frame, double max_dissimilarity) const {
+  std::vector<FernDatabase::Match> near;
+  for (const auto& m : ferns_.nearest(code, static_cast<std::size_t>(config_.candidates))) {
+    if (m.dissimilarity <= max_dissimilarity && keyframes_[static_cast<std::size_t>(m.id)].frame < before_frame) near.push_back(m);
+  }
+  if (near.empty()) return std::nullopt;
+  const Features f = detect(bgr);
+  if (f.keypoints.size() < static_cast<std::size_t>(config_.min_pnp_inliers)) return std::nullopt;
+  std::optional<Candidate> best;
+  for (const auto& m : near) {
+    Candidate c;
+    c.keyframe = m.id;
+    c.dissimilarity = m.dissimilarity;
+    if (fit(f, keyframes_[static_cast<std::size_t>(m.id)], c) && (!best || c.pnp_inliers > best->pnp_inliers)) best = c;
+  }
+  return best;
+}
+
+void Relocaliser::moveKeyframes(const std::function<Pose(const Pose&, int)>& moved) {
+  for (auto& k : keyframes_) {
+    const Pose to = moved(k.pose, k.frame);
+    const Eigen::Isometry3f delta = (to * k.pose.inverse()).cast<float>();
+    for (auto& p : k.points) p = delta * p;
+    k.pose = to;
+  }
+  if (last_frame_ >= 0) {
+    last_pose_ = moved(last_pose_, last_frame_);
+    last_.reset();
+  }
+}
+
 Relocaliser::Outcome Relocaliser::relocalise(const FernCode& code, const cv::Mat& bgr, const cv::Mat& depth,
                                              const Pose& last_pose, std::size_t valid_pixels, const TrackingHistory& recent,
                                              const std::function<tracking::TrackResult(const Pose&)>& register_from) {

@@ -134,6 +134,16 @@ public:
                      std::size_t valid_pixels, const TrackingHistory& recent,
                      const std::function<tracking::TrackResult(const Pose&)>& register_from);
 
+  /// Global loop closure: the best initial pose from the features of the
+  /// keyframes nearest by fern code that were taken before `before_frame` and
+  /// are within `max_dissimilarity`; none when no such keyframe's features fit.
+  std::optional<Candidate> loopCandidate(const FernCode& code, const cv::Mat& bgr, int before_frame,
+                                         double max_dissimilarity) const;
+
+  /// After the map was deformed: each keyframe (and the latest tracked frame)
+  /// takes the pose `moved` gives it, its feature points moving rigidly with it.
+  void moveKeyframes(const std::function<Pose(const Pose& camera_to_world, int frame)>& moved);
+
   const std::vector<Keyframe>& keyframes() const { return keyframes_; }
   const RelocalisationConfig& config() const { return config_; }
 
