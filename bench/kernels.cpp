@@ -6,6 +6,7 @@
 #include <malloc.h>
 #endif
 
+#include "instamap/loop/deformation_graph.hpp"
 #include "instamap/map/splat_renderer.hpp"
 #include "instamap/map/surfel_fusion.hpp"
 #include "instamap/pipeline/config.hpp"
@@ -145,6 +146,65 @@ void BM_Semantics(benchmark::State& state) {
   state.counters["detections"] = static_cast<double>(det.instances.size());
 }
 BENCHMARK(BM_Semantics)->Unit(benchmark::kMillisecond);
+
+// Loop closure (issue 12): a deformation graph of a 7-Scenes-sized map
+// (1.5 M surfels: 300 nodes) along a 600-frame path, 1400 constraints (a
+// 16-pixel grid of a 640x480 frame and its pins): the solve, and binding and
+// deforming 1 M surfels.
+struct LoopGraph {
+  loop::DeformationGraph g;
+  std::vector<loop::DeformationConstraint> cons;
+  LoopGraph() {
+    std::vector<Eigen::Vector3d> p;
+    std::vector<std::int32_t> t;
+    for (int i = 0; i < 300; ++i) {
+      const double a = 2.0 * M_PI * i / 300.0;
+      p.emplace_back(2.0 * std::cos(a) + 0.3 * std::sin(7.0 * a), 2.0 * std::sin(a), 0.5 * std::sin(3.0 * a));
+      t.push_back(2 * i);
+    }
+    g.build(p, t);
+    for (int i = 0; i < 1400; ++i) {
+      loop::DeformationConstraint c;
+      const bool pin = i % 2 == 1;
+      const double a = 2.0 * M_PI * (pin ? 0.02 : 0.98) + 0.001 * i;
+      c.source = Eigen::Vector3d(2.0 * std::cos(a), 2.0 * std::sin(a), 0.0);
+      c.target = pin ? c.source : c.source + Eigen::Vector3d(0.03, -0.02, 0.01);
+      c.binding = g.bind(c.source, pin ? 10 : 590);
+      cons.push_back(c);
+    }
+  }
+};
+
+static void BM_DeformationGraphSolve(benchmark::State& state) {
+  for (auto _ : state) {
+    LoopGraph l;
+    benchmark::DoNotOptimize(l.g.optimise(l.cons));
+  }
+}
+BENCHMARK(BM_DeformationGraphSolve)->Unit(benchmark::kMillisecond);
+
+static void BM_DeformationGraphApply(benchmark::State& state) {
+  LoopGraph l;
+  l.g.optimise(l.cons);
+  std::vector<Eigen::Vector3f> pts(1'000'000);
+  std::vector<std::int32_t> times(pts.size());
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    const double a = 2.0 * M_PI * static_cast<double>(i) / static_cast<double>(pts.size());
+    pts[i] = Eigen::Vector3f(static_cast<float>(2.0 * std::cos(a)), static_cast<float>(2.0 * std::sin(a)), 0.1f);
+    times[i] = static_cast<std::int32_t>(600 * i / pts.size());
+  }
+  for (auto _ : state) {
+    double sum = 0.0;
+#pragma omp parallel for reduction(+ : sum) schedule(static, 4096)
+    for (long i = 0; i < static_cast<long>(pts.size()); ++i) {
+      const auto k = static_cast<std::size_t>(i);
+      const Eigen::Vector3d p = pts[k].cast<double>();
+      sum += l.g.deform(p, l.g.bind(p, times[k])).x();
+    }
+    benchmark::DoNotOptimize(sum);
+  }
+}
+BENCHMARK(BM_DeformationGraphApply)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

@@ -14,47 +14,79 @@ namespace {
 
 using Params = std::array<double, 12>;  // R row-major, t
 
-struct RotationCost {
+/// E_rot of one node (6 residuals, one 12-parameter block).
+class RotationCost final : public ceres::SizedCostFunction<6, 12> {
+public:
   explicit RotationCost(double w) : s_(std::sqrt(w)) {}
-  template <typename T>
-  bool operator()(const T* x, T* r) const {
-    rotationResiduals(x, r);
-    for (int i = 0; i < 6; ++i) r[i] *= T(s_);
+  bool Evaluate(double const* const* x, double* r, double** J) const override {
+    rotationResiduals(x[0], r);
+    for (int i = 0; i < 6; ++i) r[i] *= s_;
+    if (J && J[0]) {
+      rotationJacobian(x[0], J[0]);
+      for (int i = 0; i < 72; ++i) J[0][i] *= s_;
+    }
     return true;
   }
+
+private:
   double s_;
 };
 
-/// E_reg for edge (j, k): node j's deformation of g_k against g_k + t_k.
-struct RegularisationCost {
+/// E_reg for edge (j, k): node j's deformation of g_k against g_k + t_k
+/// (linear in the parameters).
+class RegularisationCost final : public ceres::SizedCostFunction<3, 12, 12> {
+public:
   RegularisationCost(const Eigen::Vector3d& gj, const Eigen::Vector3d& gk, double w) : gj_(gj), gk_(gk), s_(std::sqrt(w)) {}
-  template <typename T>
-  bool operator()(const T* xj, const T* xk, T* r) const {
-    T p[3];
-    nodeTransform(xj, gj_, gk_, p);
-    for (int i = 0; i < 3; ++i) r[i] = T(s_) * (p[i] - (T(gk_[i]) + xk[9 + i]));
+  bool Evaluate(double const* const* x, double* r, double** J) const override {
+    double p[3];
+    nodeTransform(x[0], gj_, gk_, p);
+    for (int i = 0; i < 3; ++i) r[i] = s_ * (p[i] - (gk_[i] + x[1][9 + i]));
+    if (J && J[0]) {
+      nodeTransformJacobian(gj_, gk_, J[0]);
+      for (int i = 0; i < 36; ++i) J[0][i] *= s_;
+    }
+    if (J && J[1]) {
+      std::fill(J[1], J[1] + 36, 0.0);
+      for (int a = 0; a < 3; ++a) J[1][12 * a + 9 + a] = -s_;
+    }
     return true;
   }
+
+private:
   Eigen::Vector3d gj_, gk_;
   double s_;
 };
 
-/// E_con: the weighted node deformations of the source against its target.
-struct ConstraintCost {
-  ConstraintCost(const DeformationConstraint& c, std::vector<Eigen::Vector3d> g, double w)
-      : c_(c), g_(std::move(g)), s_(std::sqrt(w * c.weight)) {}
-  template <typename T>
-  bool operator()(T const* const* x, T* r) const {
-    T sum[3] = {T(0), T(0), T(0)};
-    for (int j = 0; j < c_.binding.count; ++j) {
-      const auto J = static_cast<std::size_t>(j);
-      T p[3];
-      nodeTransform(x[j], g_[J], c_.source, p);
-      for (int i = 0; i < 3; ++i) sum[i] += T(static_cast<double>(c_.binding.weight[J])) * p[i];
+/// E_con: the weighted node deformations of the source against its target
+/// (linear in the parameters; one 12-parameter block per influencing node).
+class ConstraintCost final : public ceres::CostFunction {
+public:
+  ConstraintCost(const DeformationConstraint& c, const std::vector<DeformationGraph::Node>& nodes, double w)
+      : c_(c), s_(std::sqrt(w * c.weight)) {
+    set_num_residuals(3);
+    for (int j = 0; j < c.binding.count; ++j) {
+      mutable_parameter_block_sizes()->push_back(12);
+      g_.push_back(nodes[static_cast<std::size_t>(c.binding.node[static_cast<std::size_t>(j)])].position);
     }
-    for (int i = 0; i < 3; ++i) r[i] = T(s_) * (sum[i] - T(c_.target[i]));
+  }
+  bool Evaluate(double const* const* x, double* r, double** J) const override {
+    double sum[3] = {0.0, 0.0, 0.0};
+    for (int j = 0; j < c_.binding.count; ++j) {
+      const auto J_ = static_cast<std::size_t>(j);
+      const double w = static_cast<double>(c_.binding.weight[J_]);
+      double p[3];
+      nodeTransform(x[j], g_[J_], c_.source, p);
+      for (int i = 0; i < 3; ++i) sum[i] += w * p[i];
+      if (J && J[j]) {
+        nodeTransformJacobian(g_[J_], c_.source, J[j]);
+        for (int i = 0; i < 36; ++i) J[j][i] *= s_ * w;
+      }
+    }
+    for (int i = 0; i < 3; ++i) r[i] = s_ * (sum[i] - c_.target[i]);
     return true;
   }
+
+private:
   DeformationConstraint c_;
   std::vector<Eigen::Vector3d> g_;
   double s_;
@@ -68,6 +100,28 @@ Eigen::Matrix3d nearestRotation(const Eigen::Matrix3d& M) {
 }
 
 }  // namespace
+
+void nodeTransformJacobian(const Eigen::Vector3d& g, const Eigen::Vector3d& v, double* J) {
+  const Eigen::Vector3d d = v - g;
+  std::fill(J, J + 36, 0.0);
+  for (int a = 0; a < 3; ++a) {
+    for (int c = 0; c < 3; ++c) J[12 * a + 3 * a + c] = d[c];
+    J[12 * a + 9 + a] = 1.0;
+  }
+}
+
+void rotationJacobian(const double* x, double* J) {
+  std::fill(J, J + 72, 0.0);
+  // Residual (i, j) = c_i . c_j with c_i[r] = x[3r + i].
+  const int pairs[6][2] = {{0, 1}, {0, 2}, {1, 2}, {0, 0}, {1, 1}, {2, 2}};
+  for (int k = 0; k < 6; ++k) {
+    const int i = pairs[k][0], j = pairs[k][1];
+    for (int r = 0; r < 3; ++r) {
+      J[12 * k + 3 * r + i] += x[3 * r + j];
+      J[12 * k + 3 * r + j] += x[3 * r + i];
+    }
+  }
+}
 
 DeformationGraph::DeformationGraph(const DeformationGraphConfig& config) : config_(config) {
   if (config.neighbours < 1 || config.neighbours > kMaxNodeNeighbours) {
@@ -95,6 +149,33 @@ void DeformationGraph::build(const std::vector<Eigen::Vector3d>& positions, cons
     n.time = times[i];
     nodes_.push_back(n);
   }
+  // The window of nodes nearest in time, per time stamp between the first
+  // and the last node's (times outside clamp to the ends).
+  windows_.clear();
+  const int Nn = static_cast<int>(nodes_.size());
+  if (Nn > 0) {
+    first_time_ = nodes_.front().time;
+    const std::int32_t last = nodes_.back().time;
+    const int C = std::min(Nn, std::max(config_.temporal_candidates, config_.neighbours + 1));
+    windows_.reserve(static_cast<std::size_t>(last - first_time_) + 1);
+    int start = 0;  // first node with time >= t
+    for (std::int64_t t = first_time_; t <= last; ++t) {
+      while (start < Nn && nodes_[static_cast<std::size_t>(start)].time < t) ++start;
+      int lo = start, hi = start;  // grown towards whichever side is nearer in time
+      while (hi - lo < C) {
+        if (lo == 0) {
+          ++hi;
+        } else if (hi == Nn) {
+          --lo;
+        } else {
+          const std::int64_t dl = t - nodes_[static_cast<std::size_t>(lo - 1)].time;
+          const std::int64_t dh = nodes_[static_cast<std::size_t>(hi)].time - t;
+          if (dh <= dl) ++hi; else --lo;
+        }
+      }
+      windows_.emplace_back(lo, hi);
+    }
+  }
   // Each node to the `neighbours` nodes that follow it in time (so each has
   // about 2k neighbours in all, half before and half after).
   edges_.clear();
@@ -104,32 +185,33 @@ void DeformationGraph::build(const std::vector<Eigen::Vector3d>& positions, cons
   }
 }
 
+std::pair<int, int> DeformationGraph::window(std::int32_t time) const {
+  if (windows_.empty()) return {0, 0};
+  const std::int64_t i = std::clamp<std::int64_t>(static_cast<std::int64_t>(time) - first_time_, 0,
+                                                  static_cast<std::int64_t>(windows_.size()) - 1);
+  return windows_[static_cast<std::size_t>(i)];
+}
+
 NodeBinding DeformationGraph::bind(const Eigen::Vector3d& p, std::int32_t time) const {
   NodeBinding b;
   const int N = static_cast<int>(nodes_.size());
   if (N == 0) return b;
-  // The window of nodes nearest in time.
-  const auto it = std::lower_bound(nodes_.begin(), nodes_.end(), time,
-                                   [](const Node& n, std::int32_t t) { return n.time < t; });
-  const int centre = static_cast<int>(it - nodes_.begin());
-  const int C = std::min(N, std::max(config_.temporal_candidates, config_.neighbours + 1));
-  int lo = std::max(0, centre - C / 2);
-  const int hi = std::min(N, lo + C);
-  lo = std::max(0, hi - C);
+  const auto [lo, hi] = window(time);
   // The k + 1 nearest in space among them (the last one only sets d_max).
   const int k = std::min(config_.neighbours, hi - lo);
-  std::array<std::pair<double, int>, kMaxNodeNeighbours + 1> best;
+  std::array<std::pair<double, int>, kMaxNodeNeighbours + 1> best;  // ascending distance
   int found = 0;
   for (int j = lo; j < hi; ++j) {
-    const double d = (nodes_[static_cast<std::size_t>(j)].position - p).norm();
-    if (found < k + 1) {
-      best[static_cast<std::size_t>(found++)] = {d, j};
-      std::sort(best.begin(), best.begin() + found);
-    } else if (d < best[static_cast<std::size_t>(k)].first) {
-      best[static_cast<std::size_t>(k)] = {d, j};
-      std::sort(best.begin(), best.begin() + found);
+    const double d = (nodes_[static_cast<std::size_t>(j)].position - p).squaredNorm();
+    if (found == k + 1 && d >= best[static_cast<std::size_t>(k)].first) continue;
+    int at = found < k + 1 ? found++ : k;  // insertion into the sorted list
+    while (at > 0 && best[static_cast<std::size_t>(at - 1)].first > d) {
+      best[static_cast<std::size_t>(at)] = best[static_cast<std::size_t>(at - 1)];
+      --at;
     }
+    best[static_cast<std::size_t>(at)] = {d, j};
   }
+  for (int j = 0; j < found; ++j) best[static_cast<std::size_t>(j)].first = std::sqrt(best[static_cast<std::size_t>(j)].first);
   const int used = std::min(k, found);
   const double d_max = found > k ? best[static_cast<std::size_t>(k)].first : best[static_cast<std::size_t>(used - 1)].first * 1.5 + 1e-9;
   double sum = 0.0;
@@ -163,7 +245,7 @@ Eigen::Vector3d DeformationGraph::deformNormal(const Eigen::Vector3d& n, const N
   Eigen::Vector3d out = Eigen::Vector3d::Zero();
   for (int j = 0; j < b.count; ++j) {
     const Node& node = nodes_[static_cast<std::size_t>(b.node[static_cast<std::size_t>(j)])];
-    out += static_cast<double>(b.weight[static_cast<std::size_t>(j)]) * (node.R.inverse().transpose() * n);
+    out += static_cast<double>(b.weight[static_cast<std::size_t>(j)]) * (node.normal_matrix * n);
   }
   const double len = out.norm();
   return len > 1e-12 ? Eigen::Vector3d(out / len) : n;
@@ -210,36 +292,29 @@ DeformationSolve DeformationGraph::optimise(const std::vector<DeformationConstra
   ceres::Problem problem(po);
   for (const auto& c : constraints) {
     if (c.binding.count == 0) continue;
-    auto* f = new ceres::DynamicAutoDiffCostFunction<ConstraintCost, 4>([&] {
-      std::vector<Eigen::Vector3d> g;
-      for (int j = 0; j < c.binding.count; ++j) g.push_back(nodes_[static_cast<std::size_t>(c.binding.node[static_cast<std::size_t>(j)])].position);
-      return new ConstraintCost(c, std::move(g), config_.w_con);
-    }());
+    auto* f = new ConstraintCost(c, nodes_, config_.w_con);
     std::vector<double*> blocks;
     for (int j = 0; j < c.binding.count; ++j) {
-      const auto J = static_cast<std::size_t>(c.binding.node[static_cast<std::size_t>(j)]);
-      f->AddParameterBlock(12);
-      blocks.push_back(x[J].data());
+      blocks.push_back(x[static_cast<std::size_t>(c.binding.node[static_cast<std::size_t>(j)])].data());
     }
-    f->SetNumResiduals(3);
     problem.AddResidualBlock(f, nullptr, blocks);  // Ceres owns the cost functions
   }
   for (std::size_t j = 0; j < N; ++j) {
-    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<RotationCost, 6, 12>(new RotationCost(config_.w_rot)),
-                             nullptr, x[j].data());
+    problem.AddResidualBlock(new RotationCost(config_.w_rot), nullptr, x[j].data());
   }
   for (const auto& [j, k] : edges_) {
     const auto J = static_cast<std::size_t>(j), K = static_cast<std::size_t>(k);
     // Both directions (Sumner Eq. 5 sums over ordered neighbour pairs).
-    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<RegularisationCost, 3, 12, 12>(
-                                 new RegularisationCost(nodes_[J].position, nodes_[K].position, config_.w_reg)),
-                             nullptr, x[J].data(), x[K].data());
-    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<RegularisationCost, 3, 12, 12>(
-                                 new RegularisationCost(nodes_[K].position, nodes_[J].position, config_.w_reg)),
-                             nullptr, x[K].data(), x[J].data());
+    problem.AddResidualBlock(new RegularisationCost(nodes_[J].position, nodes_[K].position, config_.w_reg), nullptr,
+                             x[J].data(), x[K].data());
+    problem.AddResidualBlock(new RegularisationCost(nodes_[K].position, nodes_[J].position, config_.w_reg), nullptr,
+                             x[K].data(), x[J].data());
   }
   ceres::Solver::Options o;
   o.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
+  // Eigen's sparse Cholesky: 102-106 ms against SuiteSparse's 183-207 ms
+  // (wall clock; its CPU time 120-141 ms) on BM_DeformationGraphSolve here.
+  o.sparse_linear_algebra_library_type = ceres::EIGEN_SPARSE;
   o.max_num_iterations = config_.iterations;
   o.num_threads = 1;  // the mapper's OpenMP threads own the cores
   o.logging_type = ceres::SILENT;
@@ -257,6 +332,8 @@ DeformationSolve DeformationGraph::optimise(const std::vector<DeformationConstra
         for (int c = 0; c < 3; ++c) n.R(r, c) = x[j][static_cast<std::size_t>(3 * r + c)];
         n.t[r] = x[j][static_cast<std::size_t>(9 + r)];
       }
+      const double det = n.R.determinant();
+      n.normal_matrix = std::abs(det) > 1e-9 ? Eigen::Matrix3d(n.R.inverse().transpose()) : Eigen::Matrix3d::Identity();
     }
   }
   s.mean_error_after = meanError(&s.max_error_after);

@@ -167,7 +167,7 @@ TEST(DeformationGraph, UnconstrainedGraphStaysAtIdentity) {
   }
 }
 
-TEST(DeformationGraph, NodeMathsDerivativesMatchFiniteDifferences) {
+TEST(DeformationGraph, AnalyticJacobiansMatchCeresAutodiffAndFiniteDifferences) {
   using J = ceres::Jet<double, 12>;
   double x[12] = {0.99, -0.05, 0.1, 0.04, 1.01, -0.02, -0.1, 0.03, 0.98, 0.01, -0.02, 0.03};
   const Eigen::Vector3d g(0.3, -0.2, 1.1), v(0.5, 0.1, 0.9);
@@ -176,6 +176,15 @@ TEST(DeformationGraph, NodeMathsDerivativesMatchFiniteDifferences) {
   J out[3], rot[6];
   nodeTransform(xj, g, v, out);
   rotationResiduals(xj, rot);
+  // The analytic Jacobians the solver uses against Ceres' automatic ones.
+  double Jt[36], Jr[72];
+  nodeTransformJacobian(g, v, Jt);
+  rotationJacobian(x, Jr);
+  for (int i = 0; i < 12; ++i) {
+    for (int r = 0; r < 3; ++r) EXPECT_NEAR(Jt[12 * r + i], out[r].v[i], 1e-12) << r << "," << i;
+    for (int r = 0; r < 6; ++r) EXPECT_NEAR(Jr[12 * r + i], rot[r].v[i], 1e-12) << r << "," << i;
+  }
+  // And both against central differences.
   const double h = 1e-6;
   for (int i = 0; i < 12; ++i) {
     double xp[12], xm[12];

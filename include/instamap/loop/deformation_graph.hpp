@@ -17,8 +17,10 @@
 ///   (ElasticFusion Eqs. 14-17: E_rot keeps each R_j a rotation, E_reg keeps
 ///   neighbouring nodes' deformations consistent, E_con moves constraint
 ///   sources onto their targets), solved by Ceres (sparse normal Cholesky,
-///   Levenberg-Marquardt, automatic derivatives).
+///   Levenberg-Marquardt; analytic derivatives, checked against Ceres'
+///   automatic ones in the tests).
 #include <array>
+#include <utility>
 #include <cstdint>
 #include <vector>
 
@@ -71,6 +73,7 @@ public:
     std::int32_t time = 0;
     Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
     Eigen::Vector3d t = Eigen::Vector3d::Zero();
+    Eigen::Matrix3d normal_matrix = Eigen::Matrix3d::Identity();  ///< R^-T, for normals
   };
 
   explicit DeformationGraph(const DeformationGraphConfig& config = {});
@@ -86,6 +89,9 @@ public:
 
   /// The nodes that influence a point at p with time stamp `time`.
   NodeBinding bind(const Eigen::Vector3d& p, std::int32_t time) const;
+  /// The nodes [first, last) nearest in time to `time`, among which bind()
+  /// chooses (temporal_candidates of them; a table per time stamp).
+  std::pair<int, int> window(std::int32_t time) const;
 
   /// Optimises the nodes for the constraints (ElasticFusion Eq. 17).
   DeformationSolve optimise(const std::vector<DeformationConstraint>& constraints);
@@ -107,6 +113,8 @@ private:
   DeformationGraphConfig config_;
   std::vector<Node> nodes_;  // ordered by time
   std::vector<std::pair<int, int>> edges_;
+  std::vector<std::pair<int, int>> windows_;  // per time stamp from first_time_
+  std::int32_t first_time_ = 0;
 };
 
 // ---- per-node maths (pure, templated for automatic derivatives) -----------
@@ -132,5 +140,11 @@ void nodeTransform(const T* x, const Eigen::Vector3d& g, const Eigen::Vector3d& 
   const T d[3] = {T(v.x() - g.x()), T(v.y() - g.y()), T(v.z() - g.z())};
   for (int r = 0; r < 3; ++r) out[r] = x[3 * r] * d[0] + x[3 * r + 1] * d[1] + x[3 * r + 2] * d[2] + T(g[r]) + x[9 + r];
 }
+
+/// Analytic Jacobian of nodeTransform with respect to the node's 12
+/// parameters, 3x12 row-major: d out_a / d R_ac = (v - g)_c, d out_a / d t_a = 1.
+void nodeTransformJacobian(const Eigen::Vector3d& g, const Eigen::Vector3d& v, double* J);
+/// Analytic Jacobian of rotationResiduals, 6x12 row-major (zero for t).
+void rotationJacobian(const double* x, double* J);
 
 }  // namespace instamap::loop
