@@ -75,6 +75,7 @@ add_library(instamap
   loop/fern_database.cpp
   loop/relocaliser.cpp
   loop/deformation_graph.cpp
+  loop/loop_closure.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/view_assets.cpp
 )
 add_library(instamap::instamap ALIAS instamap)

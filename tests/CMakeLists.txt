@@ -52,8 +52,8 @@ if(INSTAMAP_SANITIZE)
 else()
   instamap_test(test_loop LABELS unit SOURCES loop/relocalisation_test.cpp)
 endif()
-instamap_test(test_deformation_graph LABELS unit SOURCES loop/deformation_graph_test.cpp)
-target_link_libraries(test_deformation_graph PRIVATE Ceres::ceres)  # ceres::Jet for the derivative check
+instamap_test(test_loop_closure LABELS unit SOURCES loop/deformation_graph_test.cpp loop/loop_closure_test.cpp)
+target_link_libraries(test_loop_closure PRIVATE Ceres::ceres)  # ceres::Jet for the derivative check
 instamap_test(test_report LABELS unit SOURCES report/view_page_test.cpp report/map_views_test.cpp)
 # The viewer page in headless Chromium (docs/viewer.md): label "browser".
 find_program(INSTAMAP_CHROMIUM NAMES chromium chromium-browser)

@@ -34,7 +34,9 @@ int cmdDemo(const ArgList& argv) {
   const int rc = cmdRun({seq.string(), "--out", out.string()});
   if (rc != 0) return rc;
   std::cout << "3/3 evaluating\n";
-  const auto ate = eval::computeAte(io::readTrajectory(seq / "groundtruth.txt"), io::readTrajectory(out / "trajectory.txt"));
+  const Trajectory gt = io::readTrajectory(seq / "groundtruth.txt");
+  const auto ate = eval::computeAte(gt, io::readTrajectory(out / "trajectory.txt"));
+  const auto ate_final = eval::computeAte(gt, io::readTrajectory(out / "trajectory_final.txt"));
   eval::plotAte(ate, dir / "trajectory.png", "instamap demo");
   folder.finish();
   const auto report = json::parseFile(out / "report.json");
@@ -43,6 +45,8 @@ int cmdDemo(const ArgList& argv) {
   std::printf("\n  %-28s %s\n", "sequence", seq.string().c_str());
   std::printf("  %-28s %d (synthesised in %.1f s)\n", "frames", s.frames, s.seconds);
   std::printf("  %-28s %.4f m (%zu pairs), max %.4f m\n", "ATE RMSE", ate.rmse, ate.pairs, ate.max);
+  std::printf("  %-28s %.4f m (trajectory_final.txt, after %.0f loop closures)\n", "ATE RMSE after loops", ate_final.rmse,
+              report.at("loop_closure").at("accepted").asNumber());
   std::printf("  %-28s %.0f\n", "frames lost", report.at("frames_lost").asNumber());
   std::printf("  %-28s %.0f (stable %.0f)\n", "surfels", report.at("surfels").at("total").asNumber(),
               report.at("surfels").at("stable").asNumber());

@@ -77,12 +77,14 @@ int cmdRun(const ArgList& argv) {
   std::string seq_dir, out, intrinsics, config_file, predictions, rgb_weight;
   double depth_scale = 0.0;
   int frames = 0, threads = 0;
-  bool quiet = false, print_config = false, describe = false, strict = false, no_refine = false, no_masks = false;
+  bool quiet = false, print_config = false, describe = false, strict = false, no_refine = false, no_masks = false,
+       no_loop_closure = false;
   bool overwrite = false;
   std::string detections, detector_model = "under";
   int seed = 1;
   int report_points = 1000000;
-  Args a("run", "Track and map an RGB-D sequence (TUM layout): writes trajectory.txt (flushed per frame),\n"
+  Args a("run", "Track and map an RGB-D sequence (TUM layout): writes trajectory.txt (the online estimate,\n"
+                "flushed per frame), trajectory_final.txt (every pose after the loop closures),\n"
                 "map.ply, report.json and frame_times.csv into --out. With detections (SEQUENCE/predictions,\n"
                 "or --detections) it also fuses instances and writes instances.json, objects/*.ply,\n"
                 "map_instances.ply and masks/<stem>.png (instance ids reprojected from the final map).\n"
@@ -106,6 +108,8 @@ int cmdRun(const ArgList& argv) {
               "SEQUENCE/labels, or none", &detections)
       .option("--strict", "invalid predictions are fatal (default: the frame's detections are skipped and counted)", &strict)
       .option("--no-refine", "turn boundary refinement off (ablation)", &no_refine)
+      .option("--no-loop-closure", "no local or global loop closure (trajectory_final.txt is then the online estimate)",
+              &no_loop_closure)
       .option("--no-masks", "do not write masks/ (reprojected instance masks)", &no_masks)
       .option("--seed", "N", "seed of the simulated detector", &seed)
       .option("--detector", "under|bleed|coarse", "error model of the simulated detector (see instamap synth --help)",
@@ -131,6 +135,7 @@ int cmdRun(const ArgList& argv) {
   if (report_points < 0) throw UsageError("--report-points must be non-negative");
   applyThreads(threads);
   if (no_refine) cfg.semantics.refinement.enabled = false;
+  if (no_loop_closure) cfg.loop_closure.enabled = false;
 
   io::SequenceOptions so;
   if (!intrinsics.empty()) so.camera.intrinsics = io::parseIntrinsicsFlag(intrinsics);

@@ -100,7 +100,7 @@ json::Value markerJson(const OutputLayout& l, const std::string& state) {
 
 OutputLayout runLayout() {
   return {"run",
-          {"trajectory.txt", "map.ply", "report.json", "frame_times.csv", "instances.json", "map_instances.ply",
+          {"trajectory.txt", "trajectory_final.txt", "map.ply", "report.json", "frame_times.csv", "instances.json", "map_instances.ply",
            "map_rgb.png", "map_instances.png", "report.html", "view.html"},
           {{"masks", ".png"}, {"objects", ".ply"}},
           {}};

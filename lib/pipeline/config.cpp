@@ -185,6 +185,45 @@ void visitAll(Visitor& v, MapperConfig& c) {
           "after a gap the view holds surfaces the map does not have)", {0, 1});
   v.field("max_icp_rmse", rl.max_icp_rmse, "acceptance: largest point-to-plane RMSE (metres) of a registration, whatever the reference",
           {0, 1, true});
+
+  v.section("loop_closure");
+  auto& lc = c.loop_closure;
+  v.field("enabled", lc.enabled, "close local and global loops on a deformation graph (ElasticFusion); false = --no-loop-closure");
+  v.field("local_interval", lc.local_interval, "tracked frames between local loop attempts (render the inactive map, register to it)", {1, 100000});
+  v.field("global", lc.global, "also close global loops: fern matches with keyframes older than the active window");
+  v.field("global_dissimilarity", lc.global_dissimilarity, "largest fern dissimilarity of a keyframe that is a global loop candidate", {0, 1});
+  v.field("global_interval", lc.global_interval, "tracked frames between global loop attempts", {1, 100000});
+  v.field("min_inactive_coverage", lc.min_inactive_coverage, "share of the image the inactive map must cover for a loop to be tried", {0, 1});
+  v.field("min_correction", lc.min_correction,
+          "metres: a correction that moves the frame's points less (RMS), or less than the registration's ICP residual, needs no closure", {0, 1});
+  v.field("max_correction", lc.max_correction, "metres: a local loop that moves the camera more is refused", {0, 10, true});
+  v.field("max_correction_deg", lc.max_correction_deg, "degrees: a local loop that turns the camera more is refused", {0, 180, true});
+  v.field("max_rmse_ratio", lc.max_rmse_ratio, "acceptance: largest ICP RMSE of the loop registration over the recent tracked frames'", {1, 100});
+  v.field("min_overlap_inliers", lc.min_overlap_inliers, "acceptance: ICP pairs as a share of the pixels the inactive map covers", {0, 1});
+  v.field("occlusion_margin", lc.occlusion_margin, "metres: inactive surfaces farther than this behind the measured depth are hidden from the loop registration", {0, 10, true});
+  v.field("min_explained_motion", lc.min_explained_motion,
+          "acceptance: the drop of the mean squared ICP residual over the mean squared displacement of the frame's points "
+          "(about 1/3 for a motion the surfaces pin down, 0 for a slide along a plane)", {0, 1});
+  v.field("min_residual_improvement", lc.min_residual_improvement,
+          "acceptance: share by which the registration must lower the ICP RMSE against the inactive map (from its value at the tracked pose)",
+          {0, 1, false, true});
+  v.field("min_constraint_share", lc.min_constraint_share,
+          "acceptance: the weakest direction's share of the translation information (0 for a single plane, 1/3 at best)", {0, 1});
+  v.field("constraint_stride", lc.constraint_stride, "pixels between the sampled loop constraints and pins (each way)", {1, 640});
+  v.field("pin_weight", lc.pin_weight, "weight of the pins holding the inactive surfaces, relative to the loop constraints", {0, 1e6, true});
+  v.field("max_mean_error_after", lc.max_mean_error_after,
+          "metres: a closure whose constraints stay farther apart on average after optimisation is rejected", {0, 1, true});
+  v.field("merge_distance", lc.merge_distance, "after a closure, an inactive surfel absorbs an active one closer than this times its radius", {0, 10});
+  v.field("merge_normal_deg", lc.merge_normal_deg, "... whose normal is within this angle (degrees)", {0, 180});
+  v.field("graph_surfels_per_node", lc.graph.surfels_per_node, "deformation graph: one node per this many surfels", {1, 1e7});
+  v.field("graph_max_nodes", lc.graph.max_nodes, "deformation graph: most nodes", {2, 100000});
+  v.field("graph_neighbours", lc.graph.neighbours, "deformation graph: k, the nodes moving a point and each node's neighbours", {1, 8});
+  v.field("graph_temporal_candidates", lc.graph.temporal_candidates,
+          "deformation graph: nodes nearest in time among which a point's k nearest in space are chosen", {2, 10000});
+  v.field("graph_w_rot", lc.graph.w_rot, "deformation graph: weight of E_rot", {0, 1e6, true});
+  v.field("graph_w_reg", lc.graph.w_reg, "deformation graph: weight of E_reg", {0, 1e6, true});
+  v.field("graph_w_con", lc.graph.w_con, "deformation graph: weight of E_con", {0, 1e6, true});
+  v.field("graph_iterations", lc.graph.iterations, "deformation graph: Levenberg-Marquardt iterations", {1, 1000});
 }
 
 struct Writer : Visitor {

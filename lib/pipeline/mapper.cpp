@@ -43,6 +43,7 @@ Mapper::Mapper(const MapperConfig& config, const CameraModel& camera, int width,
       refiner_(config.semantics.refinement),
       relocaliser_(config.relocalisation, camera.K),
       history_(config.relocalisation.history),
+      loop_closer_(config.loop_closure, renderer_),
       reloc_tracker_([&] {
         tracking::TrackerConfig t = config.tracker;
         t.max_translation = 1e9;
@@ -188,6 +189,22 @@ FrameResult Mapper::process(const cv::Mat& rgb, const cv::Mat& depth, std::optio
   const auto t5 = Clock::now();
   r.times.semantics = semantics_ms;
   r.times.fuse = ms(t4, t5) - semantics_ms;
+  if (!r.lost && frame_ > 0 && r.relocalised_after < 0 && config_.loop_closure.enabled) {
+    // Loops: the frame just fused against the inactive map (local) or an old keyframe (global).
+    const auto l0 = Clock::now();
+    loop::LoopCloser::FrameInput in;
+    in.frame = &frame;
+    in.w_rgb = r.w_rgb;
+    in.now = frame_;
+    in.recent = &history_;
+    if (relocalise) {
+      in.code = &fernCode();
+      in.relocaliser = &relocaliser_;
+    }
+    r.loop_closure = loop_closer_.attempt(map_, tracker_, reloc_tracker_, in, pose_, trajectory_);
+    loop_ms += ms(l0, Clock::now());
+  }
+  trajectory_.push_back(pose_);
   if (relocalise && !r.lost) {
     // A tracked frame unlike every keyframe becomes one.
     const auto k0 = Clock::now();

@@ -3,6 +3,7 @@
 #include "instamap/core/error.hpp"
 #include "instamap/eval/trajectory_metrics.hpp"
 #include "instamap/io/image_file.hpp"
+#include "instamap/io/trajectory_io.hpp"
 #include "instamap/io/surfel_ply.hpp"
 #include "instamap/report/map_views.hpp"
 #include "instamap/report/view_page.hpp"
@@ -95,21 +96,34 @@ RunOutputSummary writeRunOutputs(const std::filesystem::path& dir, const Mapper&
     rep.set("semantics", report.semanticsJson(mapper, options.skipped_detection_frames));
   }
   writeMapViews(dir, mapper, frames, options.semantic ? &ids : nullptr, rep);
+  // The poses after every loop-closure deformation (trajectory.txt is the online estimate).
+  Trajectory final_traj;
+  std::vector<std::string> final_stamps;
+  const std::vector<Pose>& deformed = mapper.finalTrajectory();
+  for (std::size_t i = 0; i < frames.size() && i < deformed.size(); ++i) {
+    final_traj.push_back({frames[i].timestamp, deformed[i]});
+    final_stamps.push_back(frames[i].stamp_text);
+  }
+  io::writeTrajectory(dir / "trajectory_final.txt", final_traj, final_stamps);
   if (options.ground_truth != nullptr) {
     Trajectory est;
     for (const auto& f : frames) est.push_back({f.timestamp, f.pose});
-    json::Value ate;
-    try {
-      const eval::AteResult a = eval::computeAte(*options.ground_truth, est);
-      ate.set("rmse", a.rmse);
-      ate.set("mean", a.mean);
-      ate.set("max", a.max);
-      ate.set("pairs", a.pairs);
-      ate.set("trajectory", "trajectory.txt");
-    } catch (const std::exception& e) {
-      ate.set("error", e.what());  // e.g. too few frames matched in time
-    }
-    rep.set("ate", ate);
+    auto ateOf = [&](const Trajectory& t, const char* name) {
+      json::Value ate;
+      try {
+        const eval::AteResult a = eval::computeAte(*options.ground_truth, t);
+        ate.set("rmse", a.rmse);
+        ate.set("mean", a.mean);
+        ate.set("max", a.max);
+        ate.set("pairs", a.pairs);
+        ate.set("trajectory", name);
+      } catch (const std::exception& e) {
+        ate.set("error", e.what());  // e.g. too few frames matched in time
+      }
+      return ate;
+    };
+    rep.set("ate", ateOf(est, "trajectory.txt"));
+    rep.set("ate_final", ateOf(final_traj, "trajectory_final.txt"));
   }
   report.writeFrameTimes(dir / "frame_times.csv");
   json::writeFile(dir / "report.json", rep);

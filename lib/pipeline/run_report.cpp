@@ -23,6 +23,7 @@ void RunReport::add(const FrameResult& r) {
   w_rgb_.push_back(r.w_rgb);
   if (r.lost) lost_.emplace_back(r.index, r.lost_reason);
   if (r.relocalised_after >= 0) relocalisations_.push_back({r.relocalised_after, r.index, r.relocalised_keyframe});
+  if (r.loop_closure) loop_attempts_.push_back(*r.loop_closure);
   if (r.predicted_from_unstable) ++fallback_predictions_;
   detections_ += static_cast<std::size_t>(r.semantics.detections);
   matched_ += static_cast<std::size_t>(r.semantics.matched);
@@ -130,6 +131,51 @@ json::Value RunReport::toJson(const Mapper& mapper, bool interrupted) const {
   }
   j.set("relocalisations", relocs);
   j.set("keyframes", mapper.relocaliser().keyframes().size());
+  // Every loop-closure attempt (a local one is counted only when the inactive map was in view).
+  json::Value lc;
+  json::Array attempts;
+  std::size_t accepted = 0, local = 0, global = 0;
+  for (const auto& x : loop_attempts_) {
+    json::Value e;
+    e.set("frame", x.frame);
+    e.set("kind", x.global ? "global" : "local");
+    if (x.global) e.set("keyframe", x.keyframe);
+    e.set("accepted", x.accepted);
+    if (!x.accepted) e.set("reason", x.reason);
+    e.set("inactive_coverage", x.inactive_coverage);
+    e.set("correction_m", x.correction_m);
+    e.set("correction_deg", x.correction_deg);
+    e.set("rmse_before_m", x.rmse_before);
+    e.set("rmse_after_m", x.rmse_after);
+    e.set("displacement_m", x.displacement);
+    if (x.constraints > 0) {
+      e.set("constraints", x.constraints);
+      e.set("nodes", x.nodes);
+      e.set("error_before_m", x.error_before);
+      e.set("error_after_m", x.error_after);
+    }
+    if (x.accepted) {
+      e.set("surfels_deformed", x.surfels_deformed);
+      e.set("surfels_merged", x.surfels_merged);
+      e.set("surfels_reactivated", x.surfels_reactivated);
+    }
+    e.set("ms", x.ms);
+    if (x.constraints > 0) {
+      e.set("register_ms", x.register_ms);
+      e.set("solve_ms", x.solve_ms);
+      e.set("apply_ms", x.apply_ms);
+    }
+    attempts.push_back(e);
+    accepted += x.accepted;
+    (x.global ? global : local) += x.accepted;
+  }
+  lc.set("enabled", mapper.config().loop_closure.enabled);
+  lc.set("attempts", loop_attempts_.size());
+  lc.set("accepted", accepted);
+  lc.set("accepted_local", local);
+  lc.set("accepted_global", global);
+  lc.set("list", attempts);
+  j.set("loop_closure", lc);
   // Frames still lost at the end: tracking never came back after the last loss.
   j.set("lost_at_end", mapper.relocalising());
   json::Value s;

@@ -58,6 +58,16 @@ set_tests_properties(cli.demo_scalar_kernels PROPERTIES ENVIRONMENT INSTAMAP_SIM
 cli_test(simd_unknown_target EXIT 1 STDERR "INSTAMAP_SIMD=bogus: unknown; use auto, scalar or one of" CMD demo --work ${W}/demo_bogus --frames 3)
 set_tests_properties(cli.simd_unknown_target PROPERTIES ENVIRONMENT INSTAMAP_SIMD=bogus)
 cli_test(help_run EXIT 0 STDOUT "usage: instamap run" CMD run --help)
+# Loop closure (issue 12): the demo reports both trajectories; a closed synthetic loop with a
+# miscalibrated camera.txt; --no-loop-closure.
+cli_test(demo_reports_final_trajectory EXIT 0 STDOUT "ATE RMSE after loops +0\\.0[0-9]+ m \\(trajectory_final.txt, after 0 loop closures\\)"
+         CMD demo --work ${W}/demo_final --frames 12)
+cli_test(synth_loop EXIT 0 STDOUT "path loop" SETUP synth_loop
+         CMD synth ${W}/loopseq --path loop --frames 6 --width 96 --height 72 --calibration-error 0.02)
+cli_test(synth_bad_path EXIT 2 STDERR "--path: expected orbit or loop, got 'spiral'" CMD synth ${W}/x --path spiral)
+cli_test(synth_bad_calibration EXIT 2 STDERR "--calibration-error: must be in \\[-0.5, 0.5\\]" CMD synth ${W}/x --calibration-error 2)
+cli_test(run_no_loop_closure EXIT 0 STDOUT "frames 6" FIXTURES synth_loop SETUP run_noloop
+         CMD run ${W}/loopseq --out ${W}/noloop --no-loop-closure --detections none)
 cli_test(run_print_config EXIT 0 STDOUT "\"tracker\": \\{" CMD run --print-config)
 cli_test(run_describe_config EXIT 0 STDOUT "tracker.icp_max_distance" CMD run --describe-config)
 cli_test(run_small EXIT 0 STDOUT "frames 5 \\(lost 0\\)" FIXTURES synth SETUP ran
@@ -144,3 +154,7 @@ cli_test(help_train_weight EXIT 0 STDOUT "usage: instamap train-weight SEQUENCE\
 # Data safety end to end (issue 9): output-folder policy, full disk, bounds, messages.
 add_test(NAME cli.data_safety COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/data_safety_test.sh ${CLI} ${W}/safety)
 set_tests_properties(cli.data_safety PROPERTIES LABELS unit TIMEOUT 600 FIXTURES_REQUIRED cli_clean)
+# Without loop closure the final trajectory is the online one, byte for byte.
+add_test(NAME cli.no_loop_closure_final_is_online
+         COMMAND ${CMAKE_COMMAND} -E compare_files ${W}/noloop/trajectory.txt ${W}/noloop/trajectory_final.txt)
+set_tests_properties(cli.no_loop_closure_final_is_online PROPERTIES LABELS unit FIXTURES_REQUIRED "cli_clean;run_noloop")

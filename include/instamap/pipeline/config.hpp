@@ -4,6 +4,7 @@
 /// come from one list of names, defaults and help strings.
 #include <string>
 
+#include "instamap/loop/loop_closure.hpp"
 #include "instamap/loop/relocaliser.hpp"
 #include "instamap/map/splat_renderer.hpp"
 #include "instamap/map/surfel_fusion.hpp"
@@ -37,6 +38,7 @@ struct MapperConfig {
   PipelineConfig pipeline;
   SemanticsConfig semantics;
   loop::RelocalisationConfig relocalisation;
+  loop::LoopClosureConfig loop_closure;
 };
 
 /// All values as JSON: {"section": {"field": value, ...}, ...}.

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "instamap/core/camera.hpp"
+#include "instamap/loop/loop_closure.hpp"
 #include "instamap/map/splat_renderer.hpp"
 #include "instamap/map/surfel_fusion.hpp"
 #include "instamap/map/surfel_map.hpp"
@@ -47,6 +48,8 @@ struct FrameResult {
   /// Where the accepted initial pose came from: a keyframe id, or
   /// loop::Relocaliser::kLastTrackedFrame / kLastTrackedPose.
   int relocalised_keyframe = -1;
+  /// A loop-closure attempt at this frame (after fusion), if one was made.
+  std::optional<loop::LoopAttempt> loop_closure;
 };
 
 class Mapper {
@@ -73,6 +76,9 @@ public:
   const tracking::RgbWeightProvider& rgbWeight() const { return *rgb_weight_; }
   int frames() const { return frame_; }
   const Pose& pose() const { return pose_; }
+  /// Every processed frame's pose after all loop-closure deformations so far
+  /// (index = frame; lost frames keep the pose they were held at).
+  const std::vector<Pose>& finalTrajectory() const { return trajectory_; }
   const loop::Relocaliser& relocaliser() const { return relocaliser_; }
   /// True while tracking is lost and relocalisation has not yet succeeded.
   bool relocalising() const { return lost_since_ >= 0; }
@@ -89,6 +95,8 @@ private:
   semantics::BoundaryRefiner refiner_;
   loop::Relocaliser relocaliser_;
   loop::TrackingHistory history_;
+  loop::LoopCloser loop_closer_;
+  std::vector<Pose> trajectory_;  // per frame, deformed with the map
   tracking::JointTracker reloc_tracker_;  // the tracker without its per-frame jump limits (the camera may be far from a guess)  // the recent tracked frames' ICP statistics
   int lost_since_ = -1;  // first lost frame while relocalising, -1 = tracking
   semantics::InstanceTable instances_;

@@ -36,6 +36,7 @@ private:
     int lost_from = 0, resumed_at = 0, keyframe = -1;
   };
   std::vector<Relocalisation> relocalisations_;
+  std::vector<loop::LoopAttempt> loop_attempts_;
   std::size_t fallback_predictions_ = 0;
   std::vector<double> detection_input_ms_;
   std::size_t detections_ = 0, matched_ = 0, created_ = 0, refined_ = 0, refine_resets_ = 0, merged_ = 0;

@@ -1,0 +1,314 @@
+#include "instamap/loop/loop_closure.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+
+#include <Eigen/Eigenvalues>
+
+#include "instamap/core/se3.hpp"
+
+namespace instamap::loop {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+std::string fmt(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.3g", v);
+  return b;
+}
+
+constexpr double kDeg = M_PI / 180.0;
+
+/// Whether node j was moved by the last optimisation: by more than 0.1 mm
+/// (its translation, or its rotation over a 1 m lever). Surfels whose nodes
+/// all moved less are left in place, so that a closure touches only the part
+/// of the map it changes.
+std::vector<std::uint8_t> movedNodes(const DeformationGraph& g) {
+  constexpr double kTolerance = 1e-4;
+  std::vector<std::uint8_t> moved(g.nodes().size(), 0);
+  for (std::size_t j = 0; j < moved.size(); ++j) {
+    const auto& n = g.nodes()[j];
+    moved[j] = n.t.norm() > kTolerance || (n.R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() > kTolerance;
+  }
+  return moved;
+}
+
+/// Merges surfel `drop` into `keep` (confidence-weighted), removes `drop`.
+void mergeInto(map::SurfelMap& m, std::size_t keep, std::size_t drop, int now) {
+  const float ck = m.confidence[keep], cd = m.confidence[drop], c = ck + cd;
+  if (c > 0.0f) {
+    m.position[keep] = (ck * m.position[keep] + cd * m.position[drop]) / c;
+    const Eigen::Vector3f n = ck * m.normal[keep] + cd * m.normal[drop];
+    if (n.norm() > 1e-6f) m.normal[keep] = n.normalized();
+    m.colour[keep] = (ck * m.colour[keep] + cd * m.colour[drop]) / c;
+  }
+  m.confidence[keep] = c;
+  m.radius[keep] = std::min(m.radius[keep], m.radius[drop]);
+  m.last_update[keep] = now;
+  if (m.instance[keep] == 0 && m.instance[drop] != 0) {
+    m.instance[keep] = m.instance[drop];
+    m.p_object[keep] = m.p_object[drop];
+    m.observations[keep] = m.observations[drop];
+    m.label_votes[keep] = m.label_votes[drop];
+    m.refine_count[keep] = m.refine_count[drop];
+    m.refine_frames[keep] = m.refine_frames[drop];
+  }
+  if (m.leftItsCell(keep)) m.moved(keep);
+  m.remove(drop);
+}
+
+}  // namespace
+
+double translationConstraintShare(const Eigen::Matrix<double, 6, 6>& A) {
+  const Eigen::Matrix3d T = A.topLeftCorner<3, 3>();
+  const double trace = T.trace();
+  if (!(trace > 0.0)) return 0.0;
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(T, Eigen::EigenvaluesOnly);
+  return std::max(0.0, es.eigenvalues()[0]) / trace;
+}
+
+std::string loopRegistrationProblem(const tracking::TrackResult& r, std::size_t covered_pixels,
+                                    const TrackingHistory& recent, const LoopClosureConfig& c, const Pose& tracked,
+                                    double rmse_before, double displacement, bool global) {
+  if (r.lost) return "registration failed: " + r.reason;
+  if (recent.ready() && r.icp_rmse > c.max_rmse_ratio * recent.medianRmse()) {
+    return "ICP residual " + fmt(r.icp_rmse) + " m against " + fmt(recent.medianRmse()) + " m recently";
+  }
+  const double share = covered_pixels ? static_cast<double>(r.icp_inliers) / static_cast<double>(covered_pixels) : 0.0;
+  if (share < c.min_overlap_inliers) return "ICP pairs cover " + fmt(share) + " of the inactive map's pixels";
+  const double info = translationConstraintShare(r.information);
+  if (info < c.min_constraint_share) return "degenerate geometry (weakest direction " + fmt(info) + " of the information)";
+  const Pose d = tracked.inverse() * r.pose;
+  const double dt = d.translation().norm(), da = rotationAngle(d) / kDeg;
+  // What the map feels is how far the frame's points move; it must exceed
+  // the fit's own residual to be more than noise.
+  if (displacement < std::max(c.min_correction, r.icp_rmse)) return "already aligned";
+  if (!global && (dt > c.max_correction || da > c.max_correction_deg)) {
+    return "correction " + fmt(dt) + " m, " + fmt(da) + " deg is too large for a local loop";
+  }
+  if (!(r.icp_rmse <= (1.0 - c.min_residual_improvement) * rmse_before)) {
+    return "the registration lowers the ICP residual only from " + fmt(rmse_before) + " to " + fmt(r.icp_rmse) + " m";
+  }
+  const double explained = rmse_before * rmse_before - r.icp_rmse * r.icp_rmse;
+  if (!global && explained < c.min_explained_motion * displacement * displacement) {
+    return "the residual explains " + fmt(explained / std::max(1e-12, displacement * displacement)) +
+           " of the motion of the points (" + fmt(displacement) + " m): the registration slides";
+  }
+  return "";
+}
+
+LoopCloser::LoopCloser(const LoopClosureConfig& config, const map::SplatRenderer& renderer)
+    : config_(config), renderer_(renderer) {}
+
+std::optional<LoopAttempt> LoopCloser::attempt(map::SurfelMap& map, const tracking::JointTracker& tracker,
+                                               const tracking::JointTracker& free_tracker, const FrameInput& in,
+                                               Pose& pose, std::vector<Pose>& trajectory) {
+  if (!config_.enabled) return std::nullopt;
+  const int window = map.config().active_window;
+  if (config_.global && in.relocaliser && in.code && in.now - last_global_ >= config_.global_interval) {
+    last_global_ = in.now;
+    const auto t0 = Clock::now();
+    const auto c = in.relocaliser->loopCandidate(*in.code, in.frame->colour, in.now - window, config_.global_dissimilarity);
+    if (c) {
+      auto a = close(map, free_tracker, in, c->pose, true, c->keyframe, pose, trajectory);
+      if (a) {
+        a->ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();  // with the features' time
+        if (a->accepted) last_local_ = in.now;
+        return a;
+      }
+    }
+  }
+  if (in.now - last_local_ < config_.local_interval) return std::nullopt;
+  last_local_ = in.now;
+  return close(map, tracker, in, pose, false, -1, pose, trajectory);
+}
+
+std::optional<LoopAttempt> LoopCloser::close(map::SurfelMap& map, const tracking::JointTracker& tracker,
+                                             const FrameInput& in, const Pose& guess, bool global, int keyframe,
+                                             Pose& pose, std::vector<Pose>& trajectory) {
+  const auto t0 = Clock::now();
+  LoopAttempt a;
+  a.frame = in.now;
+  a.global = global;
+  a.keyframe = keyframe;
+  // The inactive surfaces the camera can see: not those hidden behind the measured depth.
+  const map::RenderedModel inactive = renderer_.render(map, guess, map::SurfelFilter::StableInactive, in.now, true,
+                                                       &in.frame->levels[0].depth, static_cast<float>(config_.occlusion_margin));
+  const auto covered = static_cast<std::size_t>(cv::countNonZero(inactive.levels[0].depth));
+  a.inactive_coverage = static_cast<double>(covered) / static_cast<double>(inactive.levels[0].depth.total());
+  auto done = [&]() -> std::optional<LoopAttempt> {
+    a.ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+    return a;
+  };
+  if (a.inactive_coverage < config_.min_inactive_coverage) {
+    if (!global) return std::nullopt;  // the usual case: nothing old in view
+    a.reason = "the inactive map covers " + fmt(a.inactive_coverage) + " of the view";
+    return done();
+  }
+  const tracking::TrackResult t = tracker.track(*in.frame, inactive, guess, in.w_rgb);
+  const Pose d = pose.inverse() * t.pose;
+  a.correction_m = d.translation().norm();
+  a.correction_deg = rotationAngle(d) / kDeg;
+  {
+    // How well the frame fits the inactive map where tracking put it.
+    Eigen::Matrix<double, 6, 6> A;
+    Eigen::Matrix<double, 6, 1> b;
+    std::size_t icp_n = 0, rgb_n = 0;
+    double icp_sq = 0.0, rgb_sq = 0.0;
+    tracker.buildSystem(in.frame->levels[0], inactive.levels[0], inactive.pose, pose, 0.0, 1.0, A, b, icp_n, rgb_n,
+                        icp_sq, rgb_sq);
+    a.rmse_before = icp_n ? std::sqrt(icp_sq / static_cast<double>(icp_n)) : 1e9;
+    a.rmse_after = t.icp_rmse;
+    // How far the correction moves the frame's points.
+    const cv::Mat& live = in.frame->levels[1].vertex;
+    double sum = 0.0;
+    std::size_t n = 0;
+    for (int v = 0; v < live.rows; v += 2) {
+      for (int u = 0; u < live.cols; u += 2) {
+        const cv::Vec3f& q = live.at<cv::Vec3f>(v, u);
+        if (std::isnan(q[0])) continue;
+        const Eigen::Vector3d pc(q[0], q[1], q[2]);
+        sum += (t.pose * pc - pose * pc).squaredNorm();
+        ++n;
+      }
+    }
+    a.displacement = n ? std::sqrt(sum / static_cast<double>(n)) : 0.0;
+  }
+  a.reason = loopRegistrationProblem(t, covered, *in.recent, config_, pose, a.rmse_before, a.displacement, global);
+  a.register_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+  if (!a.reason.empty()) return done();
+  const auto t_graph = Clock::now();
+
+  // The graph over the whole map: every n-th live surfel, by last update.
+  DeformationGraph graph(config_.graph);
+  const std::size_t nodes = graph.nodeCount(map.size());
+  {
+    std::vector<Eigen::Vector3d> p;
+    std::vector<std::int32_t> times;
+    const std::size_t stride = std::max<std::size_t>(1, map.size() / std::max<std::size_t>(1, nodes));
+    std::size_t seen = 0;
+    for (std::size_t i = 0; i < map.slots() && p.size() < nodes; ++i) {
+      if (!map.alive[i]) continue;
+      if (seen++ % stride == 0) {
+        p.push_back(map.position[i].cast<double>());
+        times.push_back(map.last_update[i]);
+      }
+    }
+    graph.build(p, times);
+  }
+  a.nodes = static_cast<int>(graph.nodes().size());
+  // Constraints: where the active map puts the frame's points (tracked pose)
+  // to where the inactive map says they are (registered pose); the inactive
+  // surfaces in view pinned where they are.
+  std::vector<DeformationConstraint> cons;
+  const cv::Mat& live = in.frame->levels[0].vertex;
+  const cv::Mat& old = inactive.levels[0].vertex;
+  const int step = config_.constraint_stride;
+  for (int v = step / 2; v < live.rows; v += step) {
+    for (int u = step / 2; u < live.cols; u += step) {
+      const cv::Vec3f& q = live.at<cv::Vec3f>(v, u);
+      if (!std::isnan(q[0])) {
+        const Eigen::Vector3d pc(q[0], q[1], q[2]);
+        DeformationConstraint c;
+        c.source = pose * pc;
+        c.target = t.pose * pc;
+        c.binding = graph.bind(c.source, in.now);
+        cons.push_back(c);
+      }
+      const cv::Vec3f& w = old.at<cv::Vec3f>(v, u);
+      const int idx = inactive.index.at<int>(v, u);
+      if (!std::isnan(w[0]) && idx >= 0) {
+        DeformationConstraint c;
+        c.source = Eigen::Vector3d(w[0], w[1], w[2]);
+        c.target = c.source;
+        c.weight = config_.pin_weight;
+        c.binding = graph.bind(c.source, map.last_update[static_cast<std::size_t>(idx)]);
+        cons.push_back(c);
+      }
+    }
+  }
+  a.constraints = static_cast<int>(cons.size());
+  const DeformationSolve s = graph.optimise(cons);
+  const auto t_apply = Clock::now();
+  a.solve_ms = std::chrono::duration<double, std::milli>(t_apply - t_graph).count();
+  a.error_before = s.mean_error_before;
+  if (!s.solved) {
+    a.reason = "the deformation graph did not converge";
+    return done();
+  }
+  if (s.mean_error_after > config_.max_mean_error_after) {
+    a.reason = "constraints stay " + fmt(s.mean_error_after) + " m apart after optimisation";
+    return done();
+  }
+
+  // Accepted: deform the map (surfels whose nodes moved), the poses, the keyframes.
+  const std::vector<std::uint8_t> moved = movedNodes(graph);
+  std::vector<int> moved_before(moved.size() + 1, 0);  // prefix counts: a window without moved nodes is skipped
+  for (std::size_t j = 0; j < moved.size(); ++j) moved_before[j + 1] = moved_before[j] + moved[j];
+  const auto S = static_cast<std::int64_t>(map.slots());
+  std::vector<std::uint8_t> changed(map.slots(), 0);
+  std::size_t deformed = 0;
+#pragma omp parallel for schedule(static, 4096) reduction(+ : deformed)
+  for (std::int64_t si = 0; si < S; ++si) {
+    const auto i = static_cast<std::size_t>(si);
+    if (!map.alive[i]) continue;
+    const auto [lo, hi] = graph.window(map.last_update[i]);
+    if (moved_before[static_cast<std::size_t>(hi)] == moved_before[static_cast<std::size_t>(lo)]) continue;
+    const Eigen::Vector3d p = map.position[i].cast<double>();
+    const NodeBinding b = graph.bind(p, map.last_update[i]);
+    bool any = false;
+    for (int j = 0; j < b.count; ++j) any = any || moved[static_cast<std::size_t>(b.node[static_cast<std::size_t>(j)])];
+    if (!any) continue;
+    map.position[i] = graph.deform(p, b).cast<float>();
+    map.normal[i] = graph.deformNormal(map.normal[i].cast<double>(), b).cast<float>();
+    changed[i] = map.leftItsCell(i);
+    ++deformed;
+  }
+  for (std::size_t i = 0; i < changed.size(); ++i)
+    if (changed[i]) map.moved(i);
+  a.surfels_deformed = deformed;
+  for (std::size_t f = 0; f < trajectory.size(); ++f) {
+    trajectory[f] = graph.deformPose(trajectory[f], graph.bind(trajectory[f].translation(), static_cast<std::int32_t>(f)));
+  }
+  if (in.relocaliser) {
+    in.relocaliser->moveKeyframes(
+        [&](const Pose& T, int frame) { return graph.deformPose(T, graph.bind(T.translation(), frame)); });
+  }
+  pose = orthonormalized(t.pose);
+
+  // The revisited place: active surfels that now coincide with inactive ones
+  // merge into them, and the inactive surfaces seen are active again.
+  const map::RenderedModel act = renderer_.renderPoints(map, pose, map::SurfelFilter::Active, in.now);
+  const map::RenderedModel ina = renderer_.renderPoints(map, pose, map::SurfelFilter::StableInactive, in.now);
+  const float min_cos = static_cast<float>(std::cos(config_.merge_normal_deg * kDeg));
+  std::size_t merged = 0, reactivated = 0;
+  for (int v = 0; v < ina.index.rows; ++v) {
+    for (int u = 0; u < ina.index.cols; ++u) {
+      const int ii = ina.index.at<int>(v, u);
+      if (ii < 0) continue;
+      const auto I = static_cast<std::size_t>(ii);
+      const int ia = act.index.at<int>(v, u);
+      if (ia >= 0 && map.alive[static_cast<std::size_t>(ia)]) {
+        const auto A = static_cast<std::size_t>(ia);
+        const float dist = (map.position[A] - map.position[I]).norm();
+        if (dist < static_cast<float>(config_.merge_distance) * map.radius[I] && map.normal[A].dot(map.normal[I]) >= min_cos) {
+          mergeInto(map, I, A, in.now);
+          ++merged;
+        }
+      }
+      if (map.last_update[I] != in.now) {
+        map.last_update[I] = in.now;
+        ++reactivated;
+      }
+    }
+  }
+  a.apply_ms = std::chrono::duration<double, std::milli>(Clock::now() - t_apply).count();
+  a.surfels_merged = merged;
+  a.surfels_reactivated = reactivated;
+  a.accepted = true;
+  return done();
+}
+
+}  // namespace instamap::loop
