@@ -2,8 +2,9 @@
 # Loop closure (issue 12): each sequence mapped with and without loop closure
 # (--no-loop-closure), geometry only. Per run: ATE of trajectory.txt (the
 # online estimate) and of trajectory_final.txt (after every deformation),
-# for the closed synthetic loops the error of the first pose relative to the
-# last (the seam: the path ends where it began), surfels, loop-closure
+# for the closed synthetic loops the seam: the error of the relative pose
+# between the frames 30 from either end (60 frames apart along the path,
+# which ends where it began), surfels, loop-closure
 # attempts and accepted closures, mean frame time and the loop stage's mean
 # and largest time per frame.
 # Sequences: the built-in scene on a closed loop (`synth --path loop`, 900
@@ -57,8 +58,10 @@ if closed:
     gt = load(f"{seq}/groundtruth.txt")
     for key, f in (("seam_online_mm", "trajectory.txt"), ("seam_final_mm", "trajectory_final.txt")):
         e = load(f"{d}/{f}")
-        n = len(e) - 1
-        E = np.linalg.inv(np.linalg.inv(T(gt[n])) @ T(gt[0])) @ (np.linalg.inv(T(e[n])) @ T(e[0]))
+        # Frames 30 from each end, 60 apart along the path through its seam
+        # (the first frames' poses still settle as the map grows).
+        a, b = 30, len(e) - 31
+        E = np.linalg.inv(np.linalg.inv(T(gt[b])) @ T(gt[a])) @ (np.linalg.inv(T(e[b])) @ T(e[a]))
         res[key] = round(1000 * float(np.linalg.norm(E[:3, 3])), 1)
 print(json.dumps(res))
 PY
