@@ -157,8 +157,15 @@ class Mapper:
         return self._m.instances(min_observations)
 
     def trajectory(self):
-        """Processed frames' poses as an (N, 8) array t tx ty tz qx qy qz qw (TUM)."""
+        """Processed frames' poses as an (N, 8) array t tx ty tz qx qy qz qw (TUM):
+        the online estimate, as trajectory.txt."""
         return self._m.trajectory()
+
+    def final_trajectory(self):
+        """The same frames' poses after every loop-closure deformation so far, as
+        trajectory_final.txt: the one to evaluate. Equal to trajectory() while no
+        loop has been closed."""
+        return self._m.final_trajectory()
 
     def report(self):
         """What report.json holds (stage times, surfels, semantics, config) as a dict."""

@@ -473,6 +473,14 @@ void bindMapper(py::module_& m) {
         std::lock_guard<std::mutex> lock(s->busy);
         return trajectoryArray(trajectoryOf(s->frames));
       })
+      .def("final_trajectory", [](const StatePtr& s) {
+        std::lock_guard<std::mutex> lock(s->busy);
+        // The same frames' poses after every loop-closure deformation (trajectory_final.txt).
+        Trajectory t;
+        const auto& deformed = s->mapper.finalTrajectory();
+        for (std::size_t i = 0; i < s->frames.size() && i < deformed.size(); ++i) t.push_back({s->frames[i].timestamp, deformed[i]});
+        return trajectoryArray(t);
+      })
       .def_property_readonly("frames", [](const StatePtr& s) { return s->frames.size(); })
       .def_property_readonly("pose", [](const StatePtr& s) { return poseArray(s->mapper.pose()); })
       .def_property_readonly("camera", [](const StatePtr& s) { return s->camera; })

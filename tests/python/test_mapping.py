@@ -101,6 +101,10 @@ def test_eval_matches_cli(cli, seq_dir, seq, tmp_path):
     assert a["pairs"] == len(seq)
     assert a["rmse_m"] == pytest.approx(instamap.eval.ate(gt, est)["rmse_m"], abs=2e-6)
     assert np.allclose(instamap.read_trajectory(est), m.trajectory(), atol=1e-6)
+    # no loop on this short arc: the final trajectory is the online one, and the file says so
+    assert m.report()["loop_closure"]["accepted"] == 0
+    assert np.array_equal(m.final_trajectory(), m.trajectory())
+    assert np.allclose(instamap.read_trajectory(tmp_path / "run" / "trajectory_final.txt"), m.final_trajectory(), atol=1e-6)
 
 
 def test_save_refuses_to_mix_up_outputs(seq, tmp_path):
