@@ -2,22 +2,16 @@
 
 #include <chrono>
 #include <cmath>
-#include <cstdio>
 
 #include <Eigen/Eigenvalues>
 
 #include "instamap/core/se3.hpp"
+#include "short_number.hpp"
 
 namespace instamap::loop {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-
-std::string fmt(double v) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%.3g", v);
-  return b;
-}
 
 constexpr double kDeg = M_PI / 180.0;
 
@@ -74,27 +68,27 @@ std::string loopRegistrationProblem(const tracking::TrackResult& r, std::size_t 
                                     double rmse_before, double displacement, bool global) {
   if (r.lost) return "registration failed: " + r.reason;
   if (recent.ready() && r.icp_rmse > c.max_rmse_ratio * recent.medianRmse()) {
-    return "ICP residual " + fmt(r.icp_rmse) + " m against " + fmt(recent.medianRmse()) + " m recently";
+    return "ICP residual " + detail::shortNumber(r.icp_rmse) + " m against " + detail::shortNumber(recent.medianRmse()) + " m recently";
   }
   const double share = covered_pixels ? static_cast<double>(r.icp_inliers) / static_cast<double>(covered_pixels) : 0.0;
-  if (share < c.min_overlap_inliers) return "ICP pairs cover " + fmt(share) + " of the inactive map's pixels";
+  if (share < c.min_overlap_inliers) return "ICP pairs cover " + detail::shortNumber(share) + " of the inactive map's pixels";
   const double info = translationConstraintShare(r.information);
-  if (info < c.min_constraint_share) return "degenerate geometry (weakest direction " + fmt(info) + " of the information)";
+  if (info < c.min_constraint_share) return "degenerate geometry (weakest direction " + detail::shortNumber(info) + " of the information)";
   const Pose d = tracked.inverse() * r.pose;
   const double dt = d.translation().norm(), da = rotationAngle(d) / kDeg;
   // What the map feels is how far the frame's points move; it must exceed
   // the fit's own residual to be more than noise.
   if (displacement < std::max(c.min_correction, r.icp_rmse)) return "already aligned";
   if (!global && (dt > c.max_correction || da > c.max_correction_deg)) {
-    return "correction " + fmt(dt) + " m, " + fmt(da) + " deg is too large for a local loop";
+    return "correction " + detail::shortNumber(dt) + " m, " + detail::shortNumber(da) + " deg is too large for a local loop";
   }
   if (!(r.icp_rmse <= (1.0 - c.min_residual_improvement) * rmse_before)) {
-    return "the registration lowers the ICP residual only from " + fmt(rmse_before) + " to " + fmt(r.icp_rmse) + " m";
+    return "the registration lowers the ICP residual only from " + detail::shortNumber(rmse_before) + " to " + detail::shortNumber(r.icp_rmse) + " m";
   }
   const double explained = rmse_before * rmse_before - r.icp_rmse * r.icp_rmse;
   if (!global && explained < c.min_explained_motion * displacement * displacement) {
-    return "the residual explains " + fmt(explained / std::max(1e-12, displacement * displacement)) +
-           " of the motion of the points (" + fmt(displacement) + " m): the registration slides";
+    return "the residual explains " + detail::shortNumber(explained / std::max(1e-12, displacement * displacement)) +
+           " of the motion of the points (" + detail::shortNumber(displacement) + " m): the registration slides";
   }
   return "";
 }
@@ -144,7 +138,7 @@ std::optional<LoopAttempt> LoopCloser::close(map::SurfelMap& map, const tracking
   };
   if (a.inactive_coverage < config_.min_inactive_coverage) {
     if (!global) return std::nullopt;  // the usual case: nothing old in view
-    a.reason = "the inactive map covers " + fmt(a.inactive_coverage) + " of the view";
+    a.reason = "the inactive map covers " + detail::shortNumber(a.inactive_coverage) + " of the view";
     return done();
   }
   const tracking::TrackResult t = tracker.track(*in.frame, inactive, guess, in.w_rgb);
@@ -239,7 +233,7 @@ std::optional<LoopAttempt> LoopCloser::close(map::SurfelMap& map, const tracking
     return done();
   }
   if (s.mean_error_after > config_.max_mean_error_after) {
-    a.reason = "constraints stay " + fmt(s.mean_error_after) + " m apart after optimisation";
+    a.reason = "constraints stay " + detail::shortNumber(s.mean_error_after) + " m apart after optimisation";
     return done();
   }
 

@@ -1,11 +1,12 @@
 #include "instamap/loop/relocaliser.hpp"
 
 #include <algorithm>
-#include <cstdio>
 
 #include <opencv2/calib3d.hpp>
 #include <opencv2/features2d.hpp>
 #include <opencv2/imgproc.hpp>
+
+#include "short_number.hpp"
 
 namespace instamap::loop {
 
@@ -16,12 +17,6 @@ double median(std::vector<double> v) {
   const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
   std::nth_element(v.begin(), mid, v.end());
   return *mid;
-}
-
-std::string fmt(double v) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%.3g", v);
-  return b;
 }
 
 }  // namespace
@@ -44,7 +39,7 @@ double TrackingHistory::medianRgbRmse() const { return ready() ? median(rgb_) : 
 std::string registrationProblem(const tracking::TrackResult& r, std::size_t valid_pixels, const TrackingHistory& recent,
                                 const RelocalisationConfig& c, bool relocalising) {
   if (r.lost) return (relocalising ? "tracking from it failed: " : "") + r.reason;
-  if (relocalising && !(r.icp_rmse <= c.max_icp_rmse)) return "ICP residual " + fmt(r.icp_rmse) + " m above the cap";
+  if (relocalising && !(r.icp_rmse <= c.max_icp_rmse)) return "ICP residual " + detail::shortNumber(r.icp_rmse) + " m above the cap";
   if (!recent.ready()) return "";
   const double fraction = valid_pixels ? static_cast<double>(r.icp_inliers) / static_cast<double>(valid_pixels) : 0.0;
   const bool few = fraction < (relocalising ? c.min_registration_inlier_ratio : c.min_inlier_ratio) * recent.medianInlierFraction();
@@ -55,9 +50,9 @@ std::string registrationProblem(const tracking::TrackResult& r, std::size_t vali
   // A registration must pass all three; a tracked frame is lost when its
   // geometry disagrees and one of the others fails too.
   if (relocalising ? (few || far || dark) : (far && (few || dark))) {
-    return "ICP residual " + fmt(r.icp_rmse) + " m, pairs " + fmt(fraction) + " of the pixels, photometric residual " +
-           fmt(r.rgb_rmse) + ", against " + fmt(recent.medianRmse()) + " m, " + fmt(recent.medianInlierFraction()) + " and " +
-           fmt(recent.medianRgbRmse()) + " over the last tracked frames";
+    return "ICP residual " + detail::shortNumber(r.icp_rmse) + " m, pairs " + detail::shortNumber(fraction) + " of the pixels, photometric residual " +
+           detail::shortNumber(r.rgb_rmse) + ", against " + detail::shortNumber(recent.medianRmse()) + " m, " + detail::shortNumber(recent.medianInlierFraction()) + " and " +
+           detail::shortNumber(recent.medianRgbRmse()) + " over the last tracked frames";
   }
   return "";
 }

@@ -148,11 +148,14 @@ json::Value RunReport::toJson(const Mapper& mapper, bool interrupted) const {
     e.set("rmse_before_m", x.rmse_before);
     e.set("rmse_after_m", x.rmse_after);
     e.set("displacement_m", x.displacement);
-    if (x.constraints > 0) {
+    if (x.constraints > 0) {  // the registration passed: the graph was built and solved
       e.set("constraints", x.constraints);
       e.set("nodes", x.nodes);
       e.set("error_before_m", x.error_before);
       e.set("error_after_m", x.error_after);
+      e.set("register_ms", x.register_ms);
+      e.set("solve_ms", x.solve_ms);
+      e.set("apply_ms", x.apply_ms);
     }
     if (x.accepted) {
       e.set("surfels_deformed", x.surfels_deformed);
@@ -160,11 +163,6 @@ json::Value RunReport::toJson(const Mapper& mapper, bool interrupted) const {
       e.set("surfels_reactivated", x.surfels_reactivated);
     }
     e.set("ms", x.ms);
-    if (x.constraints > 0) {
-      e.set("register_ms", x.register_ms);
-      e.set("solve_ms", x.solve_ms);
-      e.set("apply_ms", x.apply_ms);
-    }
     attempts.push_back(e);
     accepted += x.accepted;
     (x.global ? global : local) += x.accepted;

@@ -18,6 +18,14 @@ void line(int n, std::vector<Eigen::Vector3d>& p, std::vector<std::int32_t>& t, 
   }
 }
 
+/// A graph over line(n): its points in `p`, their times in `t`.
+DeformationGraph lineGraph(int n, std::vector<Eigen::Vector3d>& p, std::vector<std::int32_t>& t) {
+  line(n, p, t);
+  DeformationGraph g;
+  g.build(p, t);
+  return g;
+}
+
 Pose smallMotion() {
   Pose T = Pose::Identity();
   T.linear() = Eigen::AngleAxisd(2.0 * M_PI / 180.0, Eigen::Vector3d(0.3, 1.0, 0.2).normalized()).toRotationMatrix();
@@ -64,9 +72,7 @@ TEST(DeformationGraph, NodeCountFollowsDensityAndCap) {
 TEST(DeformationGraph, RigidConstraintsAreMetExactly) {
   std::vector<Eigen::Vector3d> p;
   std::vector<std::int32_t> t;
-  line(30, p, t);
-  DeformationGraph g;
-  g.build(p, t);
+  DeformationGraph g = lineGraph(30, p, t);
   const Pose M = smallMotion();
   std::vector<DeformationConstraint> cons;
   for (int i = 0; i < 200; ++i) {
@@ -152,9 +158,7 @@ TEST(DeformationGraph, RegularisationKeepsTheGraphSmooth) {
 TEST(DeformationGraph, UnconstrainedGraphStaysAtIdentity) {
   std::vector<Eigen::Vector3d> p;
   std::vector<std::int32_t> t;
-  line(20, p, t);
-  DeformationGraph g;
-  g.build(p, t);
+  DeformationGraph g = lineGraph(20, p, t);
   DeformationConstraint pin;
   pin.source = p[3];
   pin.target = p[3];

@@ -174,6 +174,16 @@ struct Revisit {
   }
 };
 
+/// Recent tracked frames with a 3 mm ICP residual and half of the pixels paired.
+TrackingHistory typicalHistory() {
+  TrackingHistory recent(30);
+  tracking::TrackResult typical;
+  typical.icp_rmse = 0.003;
+  typical.icp_inliers = 30000;
+  for (int i = 0; i < 10; ++i) recent.add(typical, 60000);
+  return recent;
+}
+
 TEST(LoopClosure, ALocalLoopMovesTheDriftedSurfacesOntoTheOldOnesAndMergesThem) {
   Revisit r;
   const map::SplatRenderer renderer({}, r.K, Revisit::W, Revisit::H);
@@ -183,11 +193,7 @@ TEST(LoopClosure, ALocalLoopMovesTheDriftedSurfacesOntoTheOldOnesAndMergesThem) 
   LoopClosureConfig config;
   config.graph.surfels_per_node = 500;
   LoopCloser closer(config, renderer);
-  TrackingHistory recent(30);
-  tracking::TrackResult typical;
-  typical.icp_rmse = 0.003;
-  typical.icp_inliers = 30000;
-  for (int i = 0; i < 10; ++i) recent.add(typical, 60000);
+  const TrackingHistory recent = typicalHistory();
   LoopCloser::FrameInput in;
   in.frame = &r.live;
   in.now = Revisit::now;
@@ -199,7 +205,8 @@ TEST(LoopClosure, ALocalLoopMovesTheDriftedSurfacesOntoTheOldOnesAndMergesThem) 
   const std::size_t before = r.m.size();
   const auto a = closer.attempt(r.m, tracker, tracker, in, pose, trajectory);
   ASSERT_TRUE(a.has_value());
-  ASSERT_TRUE(a->accepted) << a->reason << " before " << a->error_before << " after " << a->error_after << " constraints " << a->constraints << " nodes " << a->nodes;
+  ASSERT_TRUE(a->accepted) << a->reason << " (constraint error " << a->error_before << " -> " << a->error_after << " m, "
+                           << a->constraints << " constraints, " << a->nodes << " nodes)";
   EXPECT_GT(a->correction_m, 0.02);
   // The camera is back where it is.
   EXPECT_LT((pose.translation() - r.truth.translation()).norm(), 0.003);
@@ -222,11 +229,7 @@ TEST(LoopClosure, NoLoopWhenTheOldSurfacesAgreeWithTheTrackedPose) {
   const map::SplatRenderer renderer({}, same.K, Revisit::W, Revisit::H);
   const tracking::JointTracker tracker;
   LoopCloser closer({}, renderer);
-  TrackingHistory recent(30);
-  tracking::TrackResult typical;
-  typical.icp_rmse = 0.003;
-  typical.icp_inliers = 30000;
-  for (int i = 0; i < 10; ++i) recent.add(typical, 60000);
+  const TrackingHistory recent = typicalHistory();
   LoopCloser::FrameInput in;
   in.frame = &same.live;
   in.now = Revisit::now;
