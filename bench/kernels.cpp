@@ -186,22 +186,27 @@ BENCHMARK(BM_DeformationGraphSolve)->Unit(benchmark::kMillisecond);
 static void BM_DeformationGraphApply(benchmark::State& state) {
   LoopGraph l;
   l.g.optimise(l.cons);
-  std::vector<Eigen::Vector3f> pts(1'000'000);
+  // A million surfels (positions, normals, times) bound and deformed as the
+  // loop closure's apply step does.
+  std::vector<Eigen::Vector3f> pts(1'000'000), normals(pts.size());
   std::vector<std::int32_t> times(pts.size());
   for (std::size_t i = 0; i < pts.size(); ++i) {
     const double a = 2.0 * M_PI * static_cast<double>(i) / static_cast<double>(pts.size());
     pts[i] = Eigen::Vector3f(static_cast<float>(2.0 * std::cos(a)), static_cast<float>(2.0 * std::sin(a)), 0.1f);
+    normals[i] = Eigen::Vector3f(static_cast<float>(std::cos(a)), static_cast<float>(std::sin(a)), 0.0f);
     times[i] = static_cast<std::int32_t>(600 * i / pts.size());
   }
   for (auto _ : state) {
-    double sum = 0.0;
-#pragma omp parallel for reduction(+ : sum) schedule(static, 4096)
-    for (long i = 0; i < static_cast<long>(pts.size()); ++i) {
+    state.PauseTiming();
+    std::vector<Eigen::Vector3f> p = pts, n = normals;
+    state.ResumeTiming();
+#pragma omp parallel for schedule(static, 4096)
+    for (long i = 0; i < static_cast<long>(p.size()); ++i) {
       const auto k = static_cast<std::size_t>(i);
-      const Eigen::Vector3d p = pts[k].cast<double>();
-      sum += l.g.deform(p, l.g.bind(p, times[k])).x();
+      l.g.deformSurfel(p[k], n[k], l.g.bind(p[k].cast<double>(), times[k]));
     }
-    benchmark::DoNotOptimize(sum);
+    benchmark::DoNotOptimize(p.data());
+    benchmark::DoNotOptimize(n.data());
   }
 }
 BENCHMARK(BM_DeformationGraphApply)->Unit(benchmark::kMillisecond);

@@ -176,6 +176,15 @@ void DeformationGraph::build(const std::vector<Eigen::Vector3d>& positions, cons
       windows_.emplace_back(lo, hi);
     }
   }
+  gx_.resize(nodes_.size());
+  gy_.resize(nodes_.size());
+  gz_.resize(nodes_.size());
+  for (std::size_t j = 0; j < nodes_.size(); ++j) {
+    gx_[j] = static_cast<float>(nodes_[j].position.x());
+    gy_[j] = static_cast<float>(nodes_[j].position.y());
+    gz_[j] = static_cast<float>(nodes_[j].position.z());
+  }
+  updateAffine();
   // Each node to the `neighbours` nodes that follow it in time (so each has
   // about 2k neighbours in all, half before and half after).
   edges_.clear();
@@ -198,26 +207,42 @@ NodeBinding DeformationGraph::bind(const Eigen::Vector3d& p, std::int32_t time) 
   if (N == 0) return b;
   const auto [lo, hi] = window(time);
   // The k + 1 nearest in space among them (the last one only sets d_max).
+  // Squared distances first, in single precision over the contiguous
+  // window (vectorised), then a sorted insertion of the nearest.
   const int k = std::min(config_.neighbours, hi - lo);
-  std::array<std::pair<double, int>, kMaxNodeNeighbours + 1> best;  // ascending distance
+  const float px = static_cast<float>(p.x()), py = static_cast<float>(p.y()), pz = static_cast<float>(p.z());
+  constexpr int kChunk = 64;
+  std::array<float, kChunk> d2;
+  std::array<std::pair<float, int>, kMaxNodeNeighbours + 1> best;  // ascending distance
   int found = 0;
-  for (int j = lo; j < hi; ++j) {
-    const double d = (nodes_[static_cast<std::size_t>(j)].position - p).squaredNorm();
-    if (found == k + 1 && d >= best[static_cast<std::size_t>(k)].first) continue;
-    int at = found < k + 1 ? found++ : k;  // insertion into the sorted list
-    while (at > 0 && best[static_cast<std::size_t>(at - 1)].first > d) {
-      best[static_cast<std::size_t>(at)] = best[static_cast<std::size_t>(at - 1)];
-      --at;
+  for (int start = lo; start < hi; start += kChunk) {
+    const int m = std::min(kChunk, hi - start);
+    const float* gx = gx_.data() + start;
+    const float* gy = gy_.data() + start;
+    const float* gz = gz_.data() + start;
+    for (int j = 0; j < m; ++j) {
+      const float dx = gx[j] - px, dy = gy[j] - py, dz = gz[j] - pz;
+      d2[static_cast<std::size_t>(j)] = dx * dx + dy * dy + dz * dz;
     }
-    best[static_cast<std::size_t>(at)] = {d, j};
+    for (int j = 0; j < m; ++j) {
+      const float d = d2[static_cast<std::size_t>(j)];
+      if (found == k + 1 && d >= best[static_cast<std::size_t>(k)].first) continue;
+      int at = found < k + 1 ? found++ : k;  // insertion into the sorted list
+      while (at > 0 && best[static_cast<std::size_t>(at - 1)].first > d) {
+        best[static_cast<std::size_t>(at)] = best[static_cast<std::size_t>(at - 1)];
+        --at;
+      }
+      best[static_cast<std::size_t>(at)] = {d, start + j};
+    }
   }
-  for (int j = 0; j < found; ++j) best[static_cast<std::size_t>(j)].first = std::sqrt(best[static_cast<std::size_t>(j)].first);
+  std::array<double, kMaxNodeNeighbours + 1> dist{};
+  for (int j = 0; j < found; ++j) dist[static_cast<std::size_t>(j)] = std::sqrt(static_cast<double>(best[static_cast<std::size_t>(j)].first));
   const int used = std::min(k, found);
-  const double d_max = found > k ? best[static_cast<std::size_t>(k)].first : best[static_cast<std::size_t>(used - 1)].first * 1.5 + 1e-9;
+  const double d_max = found > k ? dist[static_cast<std::size_t>(k)] : dist[static_cast<std::size_t>(used - 1)] * 1.5 + 1e-9;
   double sum = 0.0;
   std::array<double, kMaxNodeNeighbours> w{};
   for (int j = 0; j < used; ++j) {
-    const double x = d_max > 0.0 ? 1.0 - best[static_cast<std::size_t>(j)].first / d_max : 1.0;
+    const double x = d_max > 0.0 ? 1.0 - dist[static_cast<std::size_t>(j)] / d_max : 1.0;
     w[static_cast<std::size_t>(j)] = x * x;
     sum += w[static_cast<std::size_t>(j)];
   }
@@ -249,6 +274,33 @@ Eigen::Vector3d DeformationGraph::deformNormal(const Eigen::Vector3d& n, const N
   }
   const double len = out.norm();
   return len > 1e-12 ? Eigen::Vector3d(out / len) : n;
+}
+
+void DeformationGraph::deformSurfel(Eigen::Vector3f& position, Eigen::Vector3f& normal, const NodeBinding& b) const {
+  if (b.count == 0) return;
+  Eigen::Matrix3f A = Eigen::Matrix3f::Zero(), Nm = Eigen::Matrix3f::Zero();
+  Eigen::Vector3f c = Eigen::Vector3f::Zero();
+  for (int j = 0; j < b.count; ++j) {
+    const AffineF& f = affine_[static_cast<std::size_t>(b.node[static_cast<std::size_t>(j)])];
+    const float w = b.weight[static_cast<std::size_t>(j)];
+    A += w * f.A;
+    Nm += w * f.N;
+    c += w * f.c;
+  }
+  position = A * position + c;
+  const Eigen::Vector3f n = Nm * normal;
+  const float len = n.norm();
+  if (len > 1e-12f) normal = n / len;
+}
+
+void DeformationGraph::updateAffine() {
+  affine_.resize(nodes_.size());
+  for (std::size_t j = 0; j < nodes_.size(); ++j) {
+    const Node& n = nodes_[j];
+    affine_[j].A = n.R.cast<float>();
+    affine_[j].N = n.normal_matrix.cast<float>();
+    affine_[j].c = (n.position + n.t - n.R * n.position).cast<float>();
+  }
 }
 
 Pose DeformationGraph::deformPose(const Pose& T, const NodeBinding& b) const {
@@ -335,6 +387,7 @@ DeformationSolve DeformationGraph::optimise(const std::vector<DeformationConstra
       const double det = n.R.determinant();
       n.normal_matrix = std::abs(det) > 1e-9 ? Eigen::Matrix3d(n.R.inverse().transpose()) : Eigen::Matrix3d::Identity();
     }
+    updateAffine();
   }
   s.mean_error_after = meanError(&s.max_error_after);
   return s;

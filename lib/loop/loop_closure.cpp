@@ -250,13 +250,11 @@ std::optional<LoopAttempt> LoopCloser::close(map::SurfelMap& map, const tracking
     if (!map.alive[i]) continue;
     const auto [lo, hi] = graph.window(map.last_update[i]);
     if (moved_before[static_cast<std::size_t>(hi)] == moved_before[static_cast<std::size_t>(lo)]) continue;
-    const Eigen::Vector3d p = map.position[i].cast<double>();
-    const NodeBinding b = graph.bind(p, map.last_update[i]);
+    const NodeBinding b = graph.bind(map.position[i].cast<double>(), map.last_update[i]);
     bool any = false;
     for (int j = 0; j < b.count; ++j) any = any || moved[static_cast<std::size_t>(b.node[static_cast<std::size_t>(j)])];
     if (!any) continue;
-    map.position[i] = graph.deform(p, b).cast<float>();
-    map.normal[i] = graph.deformNormal(map.normal[i].cast<double>(), b).cast<float>();
+    graph.deformSurfel(map.position[i], map.normal[i], b);
     changed[i] = map.leftItsCell(i);
     ++deformed;
   }
@@ -274,16 +272,18 @@ std::optional<LoopAttempt> LoopCloser::close(map::SurfelMap& map, const tracking
 
   // The revisited place: active surfels that now coincide with inactive ones
   // merge into them, and the inactive surfaces seen are active again.
-  const map::RenderedModel act = renderer_.renderPoints(map, pose, map::SurfelFilter::Active, in.now);
-  const map::RenderedModel ina = renderer_.renderPoints(map, pose, map::SurfelFilter::StableInactive, in.now);
+  const std::array<cv::Mat, 2> seen =
+      renderer_.renderPointIndices(map, pose, map::SurfelFilter::Active, map::SurfelFilter::StableInactive, in.now);
+  const cv::Mat& act = seen[0];
+  const cv::Mat& ina = seen[1];
   const float min_cos = static_cast<float>(std::cos(config_.merge_normal_deg * kDeg));
   std::size_t merged = 0, reactivated = 0;
-  for (int v = 0; v < ina.index.rows; ++v) {
-    for (int u = 0; u < ina.index.cols; ++u) {
-      const int ii = ina.index.at<int>(v, u);
+  for (int v = 0; v < ina.rows; ++v) {
+    for (int u = 0; u < ina.cols; ++u) {
+      const int ii = ina.at<int>(v, u);
       if (ii < 0) continue;
       const auto I = static_cast<std::size_t>(ii);
-      const int ia = act.index.at<int>(v, u);
+      const int ia = act.at<int>(v, u);
       if (ia >= 0 && map.alive[static_cast<std::size_t>(ia)]) {
         const auto A = static_cast<std::size_t>(ia);
         const float dist = (map.position[A] - map.position[I]).norm();

@@ -94,6 +94,20 @@ void SplatRenderer::cull(const SurfelMap& map, const Pose& T_wc, RenderedModel& 
   candidates_.clear();
   map.collectInPlanes(planes, candidates_);
   out.surfels_considered = candidates_.size();
+  // In memory order: the cells hand out their surfels in no particular
+  // order, and reading the surfel arrays in that order costs a cache miss
+  // per array and surfel. A bit per slot (an array that stays in cache)
+  // sorts them in O(slots / 64 + candidates).
+  const std::size_t words = (map.slots() + 63) / 64;
+  seen_.assign(words, 0);
+  for (const std::uint32_t i : candidates_) seen_[i >> 6] |= std::uint64_t{1} << (i & 63);
+  std::size_t k = 0;
+  for (std::size_t w = 0; w < words; ++w) {
+    for (std::uint64_t bits = seen_[w]; bits; bits &= bits - 1) {
+      candidates_[k++] = static_cast<std::uint32_t>(64 * w + static_cast<std::size_t>(__builtin_ctzll(bits)));
+    }
+  }
+  candidates_.resize(k);
 }
 
 RenderedModel SplatRenderer::renderPoints(const SurfelMap& map, const Pose& T_wc, SurfelFilter filter, int now) const {
@@ -147,6 +161,50 @@ RenderedModel SplatRenderer::renderPoints(const SurfelMap& map, const Pose& T_wc
       out.confidence.at<float>(y, x) = map.confidence[i];
       const Eigen::Vector3f& n = map.normal[i];
       out.levels[0].normal.at<cv::Vec3f>(y, x) = cv::Vec3f(n.x(), n.y(), n.z());
+    }
+  }
+  return out;
+}
+
+std::array<cv::Mat, 2> SplatRenderer::renderPointIndices(const SurfelMap& map, const Pose& T_wc, SurfelFilter first,
+                                                         SurfelFilter second, int now) const {
+  RenderedModel culled;
+  const int W = width_, H = height_, N = W * H;
+  cull(map, T_wc, culled);
+  auto other = std::make_unique<std::atomic<std::uint64_t>[]>(static_cast<std::size_t>(N));
+  for (int i = 0; i < N; ++i) {
+    zbuffer_[static_cast<std::size_t>(i)].store(kEmpty, std::memory_order_relaxed);
+    other[static_cast<std::size_t>(i)].store(kEmpty, std::memory_order_relaxed);
+  }
+  const Eigen::Matrix3f Rcw = T_wc.linear().transpose().cast<float>();
+  const Eigen::Vector3f tcw = (-T_wc.linear().transpose() * T_wc.translation()).cast<float>();
+  const float fx = static_cast<float>(K_.fx), fy = static_cast<float>(K_.fy), cx = static_cast<float>(K_.cx),
+              cy = static_cast<float>(K_.cy), near = static_cast<float>(config_.near), far = static_cast<float>(config_.far);
+  const auto n_cand = static_cast<long>(candidates_.size());
+#pragma omp parallel for schedule(static)
+  for (long k = 0; k < n_cand; ++k) {
+    const std::uint32_t i = candidates_[static_cast<std::size_t>(k)];
+    const bool a = passes(map, i, first, now), b = passes(map, i, second, now);
+    if (!a && !b) continue;
+    const Eigen::Vector3f pc = Rcw * map.position[i] + tcw;
+    if (pc.z() < near || pc.z() > far) continue;
+    if ((Rcw * map.normal[i]).dot(pc) >= 0.0f) continue;  // back-facing
+    const float xf = fx * pc.x() / pc.z() + cx, yf = fy * pc.y() / pc.z() + cy;
+    if (xf < -0.5f || yf < -0.5f) continue;
+    const int u = static_cast<int>(xf + 0.5f), v = static_cast<int>(yf + 0.5f);  // nearest pixel, as renderPoints
+    if (u >= W || v >= H) continue;
+    const std::uint64_t key = pack(pc.z(), i);
+    if (a) atomicMin(zbuffer_[static_cast<std::size_t>(v * W + u)], key);
+    if (b) atomicMin(other[static_cast<std::size_t>(v * W + u)], key);
+  }
+  std::array<cv::Mat, 2> out{cv::Mat(H, W, CV_32S), cv::Mat(H, W, CV_32S)};
+#pragma omp parallel for
+  for (int y = 0; y < H; ++y) {
+    for (int x = 0; x < W; ++x) {
+      const auto at = static_cast<std::size_t>(y * W + x);
+      const std::uint64_t ka = zbuffer_[at].load(std::memory_order_relaxed), kb = other[at].load(std::memory_order_relaxed);
+      out[0].at<int>(y, x) = ka == kEmpty ? -1 : static_cast<int>(ka & 0xFFFFFFFFu);
+      out[1].at<int>(y, x) = kb == kEmpty ? -1 : static_cast<int>(kb & 0xFFFFFFFFu);
     }
   }
   return out;

@@ -99,6 +99,16 @@ TEST(DeformationGraph, RigidConstraintsAreMetExactly) {
   EXPECT_LT(Eigen::AngleAxisd(moved.linear().transpose() * (M * cam).linear()).angle(), 1e-3);
   const Eigen::Vector3d n = Eigen::Vector3d(0.2, -0.3, 1.0).normalized();
   EXPECT_LT((g.deformNormal(n, b) - M.linear() * n).norm(), 1e-3);
+  // The single-precision surfel path (the apply step's) agrees with both.
+  for (int i = 0; i < 50; ++i) {
+    const Eigen::Vector3d s(0.04 * i, 0.02 * std::cos(i * 0.9), -0.02 * std::sin(i * 0.4));
+    const NodeBinding bs = g.bind(s, static_cast<std::int32_t>(i * 29 / 49));
+    Eigen::Vector3f pf = s.cast<float>(), nf = n.cast<float>();
+    g.deformSurfel(pf, nf, bs);
+    EXPECT_LT((pf.cast<double>() - g.deform(s, bs)).norm(), 1e-6) << i;
+    EXPECT_LT((nf.cast<double>() - g.deformNormal(n, bs)).norm(), 1e-6) << i;
+    EXPECT_NEAR(nf.norm(), 1.0f, 1e-6f);
+  }
 }
 
 /// A chain whose first half is pinned and whose last node is pulled 10 cm.

@@ -88,6 +88,26 @@ TEST(SplatRenderer, PointIndexMapAndDeterminism) {
   EXPECT_EQ(std::lround(uv.y()), 40);
 }
 
+TEST(SplatRenderer, PointIndicesOfTwoFiltersEqualTwoPointRenders) {
+  // Surfels of mixed age and confidence at mixed depths, several per pixel.
+  SurfelMap m;
+  for (int i = 0; i < 3000; ++i) {
+    const auto k = m.add(facing(0.002f * static_cast<float>(i % 60) - 0.06f, 0.002f * static_cast<float>(i / 60) - 0.05f,
+                                1.0f + 0.01f * static_cast<float>((i * 7) % 13), 0.002f));
+    m.last_update[static_cast<std::size_t>(k)] = (i % 3 == 0) ? -1000 : 0;  // a third inactive
+    if (i % 5 == 0) m.confidence[static_cast<std::size_t>(k)] = 1.0f;       // a fifth unstable
+  }
+  SplatRenderer r(RenderConfig{}, kK, 100, 80);
+  const auto both = r.renderPointIndices(m, Pose::Identity(), SurfelFilter::Active, SurfelFilter::StableInactive, 0);
+  const auto act = r.renderPoints(m, Pose::Identity(), SurfelFilter::Active, 0);
+  const auto ina = r.renderPoints(m, Pose::Identity(), SurfelFilter::StableInactive, 0);
+  EXPECT_EQ(cv::norm(both[0], act.index, cv::NORM_INF), 0.0);
+  EXPECT_EQ(cv::norm(both[1], ina.index, cv::NORM_INF), 0.0);
+  EXPECT_GT(cv::countNonZero(both[0] >= 0), 100);
+  EXPECT_GT(cv::countNonZero(both[1] >= 0), 100);
+  EXPECT_GT(cv::countNonZero(both[0] != both[1]), 100);  // the filters see different surfels
+}
+
 TEST(SplatRenderer, FrustumCullingKeepsOnlyCellsInView) {
   MapConfig c;
   c.cell_size = 0.2;

@@ -103,6 +103,12 @@ public:
   /// A camera pose: its centre deformed as a point, its rotation by the
   /// nearest rotation to the weighted node rotations (ElasticFusion Eqs. 19-20).
   Pose deformPose(const Pose& camera_to_world, const NodeBinding& b) const;
+  /// A surfel in single precision (the map's): its position as deform() and
+  /// its normal as deformNormal(), in one pass over the nodes, from each
+  /// node's deformation folded into an affine map (A p + c with A = R and
+  /// c = g + t - R g) when the graph was optimised. The loop closure's apply
+  /// step runs this on every surfel (BM_DeformationGraphApply).
+  void deformSurfel(Eigen::Vector3f& position, Eigen::Vector3f& normal, const NodeBinding& b) const;
 
   const std::vector<Node>& nodes() const { return nodes_; }
   /// Graph edges (j, k) with j < k.
@@ -115,6 +121,15 @@ private:
   std::vector<std::pair<int, int>> edges_;
   std::vector<std::pair<int, int>> windows_;  // per time stamp from first_time_
   std::int32_t first_time_ = 0;
+  // Node positions as float arrays (bind()'s distances, contiguous per window).
+  std::vector<float> gx_, gy_, gz_;
+  // Per node, the deformation in single precision (deformSurfel()).
+  struct AffineF {
+    Eigen::Matrix3f A = Eigen::Matrix3f::Identity(), N = Eigen::Matrix3f::Identity();
+    Eigen::Vector3f c = Eigen::Vector3f::Zero();
+  };
+  std::vector<AffineF> affine_;
+  void updateAffine();
 };
 
 // ---- per-node maths (pure, templated for automatic derivatives) -----------

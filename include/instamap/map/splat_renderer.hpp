@@ -81,6 +81,12 @@ public:
   /// 3x3 windows from these planes instead of from scattered surfels.
   RenderedModel renderPoints(const SurfelMap& map, const Pose& camera_to_world, SurfelFilter filter, int now) const;
 
+  /// The index planes of renderPoints() for two filters at once (one cull,
+  /// one pass over the surfels; each CV_32S, -1 where empty): what the loop
+  /// closure's merge step compares, at half the cost of two renderPoints().
+  std::array<cv::Mat, 2> renderPointIndices(const SurfelMap& map, const Pose& camera_to_world, SurfelFilter first,
+                                            SurfelFilter second, int now) const;
+
   const Intrinsics& intrinsics() const { return K_; }
   int width() const { return width_; }
   int height() const { return height_; }
@@ -92,6 +98,7 @@ private:
   int width_, height_;
   mutable std::unique_ptr<std::atomic<std::uint64_t>[]> zbuffer_;
   mutable std::vector<std::uint32_t> candidates_;
+  mutable std::vector<std::uint64_t> seen_;  ///< cull(): a bit per slot, to put candidates_ in memory order
   std::vector<float> ray_x_, ray_y_;  ///< (x - cx) / fx per column, (y - cy) / fy per row
 };
 
