@@ -208,6 +208,7 @@ int cmdRun(const ArgList& argv) {
     }
   }
   if (progress) std::fprintf(stderr, "\n");
+  if (const auto applied = mapper.flush()) report.addLoopApplied(*applied);  // a closure at the last frame
   const bool interrupted = g_stop != 0;
   std::signal(SIGINT, SIG_DFL);
   std::signal(SIGTERM, SIG_DFL);

@@ -99,7 +99,7 @@ LoopCloser::LoopCloser(const LoopClosureConfig& config, const map::SplatRenderer
 std::optional<LoopAttempt> LoopCloser::attempt(map::SurfelMap& map, const tracking::JointTracker& tracker,
                                                const tracking::JointTracker& free_tracker, const FrameInput& in,
                                                Pose& pose, std::vector<Pose>& trajectory) {
-  if (!config_.enabled) return std::nullopt;
+  if (!config_.enabled || pending_) return std::nullopt;
   const int window = map.config().active_window;
   if (config_.global && in.relocaliser && in.code && in.now - last_global_ >= config_.global_interval) {
     last_global_ = in.now;
@@ -237,7 +237,29 @@ std::optional<LoopAttempt> LoopCloser::close(map::SurfelMap& map, const tracking
     return done();
   }
 
-  // Accepted: deform the map (surfels whose nodes moved), the poses, the keyframes.
+  // Accepted: the deformation now or at the end of the next frame.
+  a.accepted = true;
+  pending_.emplace(Pending{std::move(graph), in.now});
+  if (!config_.defer_apply) {
+    const std::optional<LoopApplied> x = applyPending(map, in.now, in.relocaliser, pose, trajectory);
+    a.applied_at = x->applied_at;
+    a.apply_ms = x->ms;
+    a.surfels_deformed = x->surfels_deformed;
+    a.surfels_merged = x->surfels_merged;
+    a.surfels_reactivated = x->surfels_reactivated;
+  }
+  return done();
+}
+
+std::optional<LoopApplied> LoopCloser::applyPending(map::SurfelMap& map, int now, Relocaliser* relocaliser, Pose& pose,
+                                                    std::vector<Pose>& trajectory) {
+  if (!pending_) return std::nullopt;
+  const auto t_apply = Clock::now();
+  const DeformationGraph& graph = pending_->graph;
+  LoopApplied a;
+  a.frame = pending_->frame;
+  a.applied_at = now;
+  // The map (surfels whose nodes moved), the poses, the keyframes.
   const std::vector<std::uint8_t> moved = movedNodes(graph);
   std::vector<int> moved_before(moved.size() + 1, 0);  // prefix counts: a window without moved nodes is skipped
   for (std::size_t j = 0; j < moved.size(); ++j) moved_before[j + 1] = moved_before[j] + moved[j];
@@ -264,16 +286,16 @@ std::optional<LoopAttempt> LoopCloser::close(map::SurfelMap& map, const tracking
   for (std::size_t f = 0; f < trajectory.size(); ++f) {
     trajectory[f] = graph.deformPose(trajectory[f], graph.bind(trajectory[f].translation(), static_cast<std::int32_t>(f)));
   }
-  if (in.relocaliser) {
-    in.relocaliser->moveKeyframes(
+  if (relocaliser) {
+    relocaliser->moveKeyframes(
         [&](const Pose& T, int frame) { return graph.deformPose(T, graph.bind(T.translation(), frame)); });
   }
-  pose = orthonormalized(t.pose);
+  pose = orthonormalized(graph.deformPose(pose, graph.bind(pose.translation(), now)));
 
   // The revisited place: active surfels that now coincide with inactive ones
   // merge into them, and the inactive surfaces seen are active again.
   const std::array<cv::Mat, 2> seen =
-      renderer_.renderPointIndices(map, pose, map::SurfelFilter::Active, map::SurfelFilter::StableInactive, in.now);
+      renderer_.renderPointIndices(map, pose, map::SurfelFilter::Active, map::SurfelFilter::StableInactive, now);
   const cv::Mat& act = seen[0];
   const cv::Mat& ina = seen[1];
   const float min_cos = static_cast<float>(std::cos(config_.merge_normal_deg * kDeg));
@@ -288,21 +310,21 @@ std::optional<LoopAttempt> LoopCloser::close(map::SurfelMap& map, const tracking
         const auto A = static_cast<std::size_t>(ia);
         const float dist = (map.position[A] - map.position[I]).norm();
         if (dist < static_cast<float>(config_.merge_distance) * map.radius[I] && map.normal[A].dot(map.normal[I]) >= min_cos) {
-          mergeInto(map, I, A, in.now);
+          mergeInto(map, I, A, now);
           ++merged;
         }
       }
-      if (map.last_update[I] != in.now) {
-        map.last_update[I] = in.now;
+      if (map.last_update[I] != now) {
+        map.last_update[I] = now;
         ++reactivated;
       }
     }
   }
-  a.apply_ms = std::chrono::duration<double, std::milli>(Clock::now() - t_apply).count();
+  a.ms = std::chrono::duration<double, std::milli>(Clock::now() - t_apply).count();
   a.surfels_merged = merged;
   a.surfels_reactivated = reactivated;
-  a.accepted = true;
-  return done();
+  pending_.reset();
+  return a;
 }
 
 }  // namespace instamap::loop

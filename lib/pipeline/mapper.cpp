@@ -189,7 +189,13 @@ FrameResult Mapper::process(const cv::Mat& rgb, const cv::Mat& depth, std::optio
   const auto t5 = Clock::now();
   r.times.semantics = semantics_ms;
   r.times.fuse = ms(t4, t5) - semantics_ms;
-  if (!r.lost && frame_ > 0 && r.relocalised_after < 0 && config_.loop_closure.enabled) {
+  if (loop_closer_.pending()) {
+    // The closure accepted at the previous frame: its deformation now, after
+    // this frame was tracked against and fused into the map as it was.
+    const auto l0 = Clock::now();
+    r.loop_applied = loop_closer_.applyPending(map_, frame_, relocalise ? &relocaliser_ : nullptr, pose_, trajectory_);
+    loop_ms += ms(l0, Clock::now());
+  } else if (!r.lost && frame_ > 0 && r.relocalised_after < 0 && config_.loop_closure.enabled) {
     // Loops: the frame just fused against the inactive map (local) or an old keyframe (global).
     const auto l0 = Clock::now();
     loop::LoopCloser::FrameInput in;
@@ -217,6 +223,14 @@ FrameResult Mapper::process(const cv::Mat& rgb, const cv::Mat& depth, std::optio
   r.times.total = ms(t0, t6);
   ++frame_;
   return r;
+}
+
+std::optional<loop::LoopApplied> Mapper::flush() {
+  if (!loop_closer_.pending() || frame_ == 0) return std::nullopt;
+  // The last frame's pose is both pose_ and trajectory_.back(): each is
+  // deformed once, bound at that frame, so they stay equal.
+  return loop_closer_.applyPending(map_, frame_ - 1, config_.relocalisation.enabled ? &relocaliser_ : nullptr, pose_,
+                                   trajectory_);
 }
 
 }  // namespace instamap::pipeline

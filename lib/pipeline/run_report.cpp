@@ -18,12 +18,26 @@ long peakRssBytes() {
   return u.ru_maxrss * 1024L;  // Linux reports KiB
 }
 
+void RunReport::addLoopApplied(const loop::LoopApplied& x) {
+  for (auto it = loop_attempts_.rbegin(); it != loop_attempts_.rend(); ++it) {
+    if (it->frame == x.frame && it->accepted) {
+      it->applied_at = x.applied_at;
+      it->apply_ms = x.ms;
+      it->surfels_deformed = x.surfels_deformed;
+      it->surfels_merged = x.surfels_merged;
+      it->surfels_reactivated = x.surfels_reactivated;
+      return;
+    }
+  }
+}
+
 void RunReport::add(const FrameResult& r) {
   times_.push_back(r.times);
   w_rgb_.push_back(r.w_rgb);
   if (r.lost) lost_.emplace_back(r.index, r.lost_reason);
   if (r.relocalised_after >= 0) relocalisations_.push_back({r.relocalised_after, r.index, r.relocalised_keyframe});
   if (r.loop_closure) loop_attempts_.push_back(*r.loop_closure);
+  if (r.loop_applied) addLoopApplied(*r.loop_applied);
   if (r.predicted_from_unstable) ++fallback_predictions_;
   detections_ += static_cast<std::size_t>(r.semantics.detections);
   matched_ += static_cast<std::size_t>(r.semantics.matched);
@@ -158,6 +172,7 @@ json::Value RunReport::toJson(const Mapper& mapper, bool interrupted) const {
       e.set("apply_ms", x.apply_ms);
     }
     if (x.accepted) {
+      e.set("applied_at_frame", x.applied_at);
       e.set("surfels_deformed", x.surfels_deformed);
       e.set("surfels_merged", x.surfels_merged);
       e.set("surfels_reactivated", x.surfels_reactivated);

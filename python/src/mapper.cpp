@@ -219,8 +219,15 @@ py::array fieldView(const StatePtr& s, const T* data, std::size_t n, std::size_t
   return a;
 }
 
+/// Applies a loop closure accepted at the last frame (Mapper::flush), so
+/// that what Python reads is the map and trajectory after it. Under s->busy.
+void settle(const StatePtr& s) {
+  if (const auto applied = s->mapper.flush()) s->report.addLoopApplied(*applied);
+}
+
 py::dict surfelView(const StatePtr& s) {
   std::lock_guard<std::mutex> lock(s->busy);
+  settle(s);
   const map::SurfelMap& m = s->mapper.map();
   const std::size_t n = m.slots();
   static_assert(sizeof(Eigen::Vector3f) == 3 * sizeof(float), "Vector3f must be packed");
@@ -250,6 +257,7 @@ py::array gather(const std::vector<std::size_t>& live, std::size_t components, F
 
 py::dict surfelCopy(const StatePtr& s) {
   std::lock_guard<std::mutex> lock(s->busy);
+  settle(s);
   const map::SurfelMap& m = s->mapper.map();
   std::vector<std::size_t> live;
   live.reserve(m.size());
@@ -281,6 +289,7 @@ py::dict surfelCopy(const StatePtr& s) {
 
 py::list instanceList(const StatePtr& s, std::optional<int> min_observations) {
   std::lock_guard<std::mutex> lock(s->busy);
+  settle(s);
   const auto& mapper = s->mapper;
   const int min_obs = min_observations.value_or(mapper.config().semantics.min_observations);
   const auto summaries = semantics::summarizeInstances(mapper.map(), mapper.instances(), min_obs);
@@ -384,6 +393,7 @@ void save(const StatePtr& s, const std::string& dir, bool overwrite, bool masks)
   py::gil_scoped_release unlocked;
   std::lock_guard<std::mutex> lock(s->busy);
   if (s->frames.empty()) throw std::invalid_argument("save: no frame has been processed");
+  settle(s);
   io::OutputFolder folder = io::OutputFolder::prepare(dir, io::runLayout(), {}, overwrite);
   std::vector<std::string> stamps;
   for (const auto& f : s->frames) stamps.push_back(f.stamp_text);
@@ -464,6 +474,7 @@ void bindMapper(py::module_& m) {
       .def("save", &save, py::arg("dir"), py::arg("overwrite") = false, py::arg("masks") = true)
       .def("report", [](const StatePtr& s) {
         std::lock_guard<std::mutex> lock(s->busy);
+        settle(s);
         json::Value rep = s->report.toJson(s->mapper, false);
         if (s->mapper.semantic()) rep.set("semantics", s->report.semanticsJson(s->mapper, 0));
         return rep.dump(-1);
@@ -475,6 +486,7 @@ void bindMapper(py::module_& m) {
       })
       .def("final_trajectory", [](const StatePtr& s) {
         std::lock_guard<std::mutex> lock(s->busy);
+        settle(s);
         // The same frames' poses after every loop-closure deformation (trajectory_final.txt).
         Trajectory t;
         const auto& deformed = s->mapper.finalTrajectory();

@@ -185,43 +185,67 @@ TrackingHistory typicalHistory() {
 }
 
 TEST(LoopClosure, ALocalLoopMovesTheDriftedSurfacesOntoTheOldOnesAndMergesThem) {
-  Revisit r;
-  const map::SplatRenderer renderer({}, r.K, Revisit::W, Revisit::H);
-  const tracking::JointTracker tracker;
-  // A node per 500 surfels: this small map (one view, twice) then gets about
-  // 150 nodes, so that the 16 nearest in time to a surfel are of its own copy.
-  LoopClosureConfig config;
-  config.graph.surfels_per_node = 500;
-  LoopCloser closer(config, renderer);
-  const TrackingHistory recent = typicalHistory();
-  LoopCloser::FrameInput in;
-  in.frame = &r.live;
-  in.now = Revisit::now;
-  in.recent = &recent;
-  Pose pose = r.drift * r.truth;
-  // Poses of frame 0 (bound to the old surfaces) and of the last frame (bound to the drifted ones).
-  std::vector<Pose> trajectory(Revisit::now, r.truth);
-  trajectory.back() = r.drift * r.truth;
-  const std::size_t before = r.m.size();
-  const auto a = closer.attempt(r.m, tracker, tracker, in, pose, trajectory);
-  ASSERT_TRUE(a.has_value());
-  ASSERT_TRUE(a->accepted) << a->reason << " (constraint error " << a->error_before << " -> " << a->error_after << " m, "
-                           << a->constraints << " constraints, " << a->nodes << " nodes)";
-  EXPECT_GT(a->correction_m, 0.02);
-  // The camera is back where it is.
-  EXPECT_LT((pose.translation() - r.truth.translation()).norm(), 0.003);
-  EXPECT_LT(rotationAngle(pose.inverse() * r.truth), 0.1 * M_PI / 180.0);
-  // The constraints are met, the drifted copy merged into the old one.
-  EXPECT_LT(a->error_after, 0.002);
-  EXPECT_GT(a->surfels_merged, r.per_copy / 4);
-  EXPECT_EQ(r.m.size(), before - a->surfels_merged);
-  // Old surfaces stay where they were; the poses follow their surfaces.
-  EXPECT_LT((trajectory.front().translation() - r.truth.translation()).norm(), 0.002);
-  EXPECT_LT((trajectory.back().translation() - r.truth.translation()).norm(), 0.005);
-  // The revisited place is active again.
-  std::size_t active_old = 0;
-  for (std::size_t i = 0; i < r.per_copy; ++i) active_old += r.m.alive[i] && r.m.isActive(i, Revisit::now);
-  EXPECT_GT(active_old, r.per_copy / 4);
+  // Deferred (the default: the deformation at the end of the next frame,
+  // here at the same pose) and at once: the same outcome.
+  for (const bool defer : {true, false}) {
+    SCOPED_TRACE(defer ? "deferred" : "at once");
+    Revisit r;
+    const map::SplatRenderer renderer({}, r.K, Revisit::W, Revisit::H);
+    const tracking::JointTracker tracker;
+    // A node per 500 surfels: this small map (one view, twice) then gets about
+    // 150 nodes, so that the 16 nearest in time to a surfel are of its own copy.
+    LoopClosureConfig config;
+    config.graph.surfels_per_node = 500;
+    config.defer_apply = defer;
+    LoopCloser closer(config, renderer);
+    const TrackingHistory recent = typicalHistory();
+    LoopCloser::FrameInput in;
+    in.frame = &r.live;
+    in.now = Revisit::now;
+    in.recent = &recent;
+    Pose pose = r.drift * r.truth;
+    // Poses of frame 0 (bound to the old surfaces) and of the last frame (bound to the drifted ones).
+    std::vector<Pose> trajectory(Revisit::now, r.truth);
+    trajectory.back() = r.drift * r.truth;
+    const std::size_t before = r.m.size();
+    const auto a = closer.attempt(r.m, tracker, tracker, in, pose, trajectory);
+    ASSERT_TRUE(a.has_value());
+    ASSERT_TRUE(a->accepted) << a->reason << " (constraint error " << a->error_before << " -> " << a->error_after << " m, "
+                             << a->constraints << " constraints, " << a->nodes << " nodes)";
+    EXPECT_GT(a->correction_m, 0.02);
+    EXPECT_LT(a->error_after, 0.002);  // the constraints are met
+    std::size_t merged = a->surfels_merged;
+    if (defer) {
+      // Nothing moved yet; no new attempt while one is pending.
+      EXPECT_TRUE(closer.pending());
+      EXPECT_EQ(a->applied_at, -1);
+      EXPECT_EQ(r.m.size(), before);
+      EXPECT_EQ(pose.matrix(), (r.drift * r.truth).matrix());
+      EXPECT_FALSE(closer.attempt(r.m, tracker, tracker, in, pose, trajectory).has_value());
+      const auto x = closer.applyPending(r.m, Revisit::now, nullptr, pose, trajectory);
+      ASSERT_TRUE(x.has_value());
+      EXPECT_EQ(x->frame, Revisit::now);
+      EXPECT_GT(x->surfels_deformed, r.per_copy / 4);
+      merged = x->surfels_merged;
+    } else {
+      EXPECT_EQ(a->applied_at, Revisit::now);
+    }
+    EXPECT_FALSE(closer.pending());
+    EXPECT_FALSE(closer.applyPending(r.m, Revisit::now, nullptr, pose, trajectory).has_value());
+    // The camera is back where it is.
+    EXPECT_LT((pose.translation() - r.truth.translation()).norm(), 0.003);
+    EXPECT_LT(rotationAngle(pose.inverse() * r.truth), 0.1 * M_PI / 180.0);
+    // The drifted copy merged into the old one.
+    EXPECT_GT(merged, r.per_copy / 4);
+    EXPECT_EQ(r.m.size(), before - merged);
+    // Old surfaces stay where they were; the poses follow their surfaces.
+    EXPECT_LT((trajectory.front().translation() - r.truth.translation()).norm(), 0.002);
+    EXPECT_LT((trajectory.back().translation() - r.truth.translation()).norm(), 0.005);
+    // The revisited place is active again.
+    std::size_t active_old = 0;
+    for (std::size_t i = 0; i < r.per_copy; ++i) active_old += r.m.alive[i] && r.m.isActive(i, Revisit::now);
+    EXPECT_GT(active_old, r.per_copy / 4);
+  }
 }
 
 TEST(LoopClosure, NoLoopWhenTheOldSurfacesAgreeWithTheTrackedPose) {

@@ -59,6 +59,11 @@ struct LoopClosureConfig {
   double max_mean_error_after = 0.01;  ///< metres: a closure whose constraints stay farther apart on average is rejected, (0, 1]
   double merge_distance = 1.0;         ///< a reactivated surfel absorbs an active one closer than this times its radius, [0, 10]
   double merge_normal_deg = 30.0;      ///< ... whose normal is within this angle, [0, 180]
+  /// Apply an accepted closure's deformation at the end of the next frame
+  /// (LoopCloser::applyPending; Mapper::flush after the last frame), so
+  /// that registration and optimisation fall in one frame and deforming the
+  /// map in the next; false: all in the frame of the attempt
+  bool defer_apply = true;
   DeformationGraphConfig graph;
 };
 
@@ -76,8 +81,17 @@ struct LoopAttempt {
   int constraints = 0, nodes = 0;
   double error_before = 0.0, error_after = 0.0;     ///< mean constraint distance (metres)
   std::size_t surfels_deformed = 0, surfels_merged = 0, surfels_reactivated = 0;
-  double ms = 0.0;
+  double ms = 0.0;             ///< in the attempt's frame: render + track, graph + optimisation (+ the deformation when not deferred)
   double register_ms = 0.0, solve_ms = 0.0, apply_ms = 0.0;  ///< render + track, graph + optimisation, deformation + merging
+  int applied_at = -1;        ///< the frame at whose end the deformation was applied (-1: not accepted, or not yet)
+};
+
+/// An accepted closure's deformation, applied (LoopCloser::applyPending).
+struct LoopApplied {
+  int frame = -1;       ///< the attempt's frame
+  int applied_at = -1;  ///< the frame at whose end it was applied
+  std::size_t surfels_deformed = 0, surfels_merged = 0, surfels_reactivated = 0;
+  double ms = 0.0;
 };
 
 /// Why a loop registration is refused ("" = accepted): the tracker's own
@@ -116,14 +130,25 @@ public:
     Relocaliser* relocaliser = nullptr;       ///< keyframes and their features (global loops)
   };
 
-  /// Tries a loop at this frame when one is due: a global one first when a
-  /// keyframe outside the active window matches, else a local one. Returns
-  /// the attempt (none when none was due or the inactive map is out of
-  /// view). An accepted closure has deformed `map`, set `pose` to the
-  /// registered pose and deformed `trajectory` (index = frame).
+  /// Tries a loop at this frame when one is due (and none is pending): a
+  /// global one first when a keyframe outside the active window matches,
+  /// else a local one. Returns the attempt (none when none was due or the
+  /// inactive map is out of view). An accepted closure's deformation is then
+  /// pending (defer_apply) or, without deferral, applied at once as
+  /// applyPending does.
   std::optional<LoopAttempt> attempt(map::SurfelMap& map, const tracking::JointTracker& tracker,
                                      const tracking::JointTracker& free_tracker, const FrameInput& in, Pose& pose,
                                      std::vector<Pose>& trajectory);
+  /// Whether an accepted closure waits to be applied.
+  bool pending() const { return pending_.has_value(); }
+  /// Applies the pending closure's deformation (none pending: nothing): every
+  /// surfel whose nodes moved, every pose in `trajectory` (index = frame,
+  /// bound at its frame), `pose` (frame `now`'s), the relocaliser's
+  /// keyframes; then the active surfels that coincide with the revisited
+  /// inactive ones seen from `pose` merge into them, and those become active
+  /// again (updated at `now`).
+  std::optional<LoopApplied> applyPending(map::SurfelMap& map, int now, Relocaliser* relocaliser, Pose& pose,
+                                          std::vector<Pose>& trajectory);
 
   const LoopClosureConfig& config() const { return config_; }
 
@@ -131,9 +156,14 @@ private:
   std::optional<LoopAttempt> close(map::SurfelMap& map, const tracking::JointTracker& tracker, const FrameInput& in,
                                    const Pose& guess, bool global, int keyframe, Pose& pose,
                                    std::vector<Pose>& trajectory);
+  struct Pending {
+    DeformationGraph graph;  // optimised
+    int frame = 0;           // the attempt's
+  };
   LoopClosureConfig config_;
   const map::SplatRenderer& renderer_;
   int last_local_ = -1000000, last_global_ = -1000000;
+  std::optional<Pending> pending_;
 };
 
 }  // namespace instamap::loop

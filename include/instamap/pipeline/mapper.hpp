@@ -50,6 +50,9 @@ struct FrameResult {
   int relocalised_keyframe = -1;
   /// A loop-closure attempt at this frame (after fusion), if one was made.
   std::optional<loop::LoopAttempt> loop_closure;
+  /// The deformation of a closure accepted at the previous frame, applied at
+  /// the end of this one (loop_closure.defer_apply).
+  std::optional<loop::LoopApplied> loop_applied;
 };
 
 class Mapper {
@@ -79,6 +82,12 @@ public:
   /// Every processed frame's pose after all loop-closure deformations so far
   /// (index = frame; lost frames keep the pose they were held at).
   const std::vector<Pose>& finalTrajectory() const { return trajectory_; }
+  /// Applies a loop closure still pending: one accepted at the last frame
+  /// processed, whose deformation would otherwise come at the end of the
+  /// next frame (loop_closure.defer_apply). Call it after the last frame,
+  /// before reading the final map or trajectory; processing may go on
+  /// afterwards. Returns what was applied, if anything.
+  std::optional<loop::LoopApplied> flush();
   const loop::Relocaliser& relocaliser() const { return relocaliser_; }
   /// True while tracking is lost and relocalisation has not yet succeeded.
   bool relocalising() const { return lost_since_ >= 0; }

@@ -13,6 +13,9 @@ namespace instamap::pipeline {
 class RunReport {
 public:
   void add(const FrameResult& r);
+  /// A loop closure's deformation, applied after its attempt was added
+  /// (FrameResult::loop_applied, Mapper::flush): completes that attempt.
+  void addLoopApplied(const loop::LoopApplied& x);
   /// Time spent reading or computing the frame's detections (ms).
   void addDetectionInput(double ms) { detection_input_ms_.push_back(ms); }
   /// The semantic part of report.json: instances, detections, refinement,
