@@ -40,7 +40,7 @@ struct DeformationGraphConfig {
   double w_rot = 1.0;             ///< weight of E_rot, (0, 1e6]
   double w_reg = 10.0;            ///< weight of E_reg, (0, 1e6]
   double w_con = 100.0;           ///< weight of E_con, (0, 1e6]
-  int iterations = 10;            ///< Levenberg-Marquardt iterations, [1, 1000]
+  int iterations = 4;             ///< Levenberg-Marquardt iterations, [1, 1000]
 };
 
 /// The nodes that move one point, and how much (weights sum to 1).
