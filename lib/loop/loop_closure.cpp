@@ -237,9 +237,11 @@ std::optional<LoopAttempt> LoopCloser::close(map::SurfelMap& map, const tracking
     return done();
   }
 
-  // Accepted: the deformation now or at the end of the next frame.
+  // Accepted: the deformation now or over the next two frames.
   a.accepted = true;
-  pending_.emplace(Pending{std::move(graph), in.now});
+  pending_.emplace();
+  pending_->graph = std::move(graph);
+  pending_->frame = in.now;
   if (!config_.defer_apply) {
     const std::optional<LoopApplied> x = applyPending(map, in.now, in.relocaliser, pose, trajectory);
     a.applied_at = x->applied_at;
@@ -255,42 +257,66 @@ std::optional<LoopApplied> LoopCloser::applyPending(map::SurfelMap& map, int now
                                                     std::vector<Pose>& trajectory) {
   if (!pending_) return std::nullopt;
   const auto t_apply = Clock::now();
-  const DeformationGraph& graph = pending_->graph;
-  LoopApplied a;
-  a.frame = pending_->frame;
-  a.applied_at = now;
-  // The map (surfels whose nodes moved), the poses, the keyframes.
+  Pending& P = *pending_;
+  const DeformationGraph& graph = P.graph;
   const std::vector<std::uint8_t> moved = movedNodes(graph);
   std::vector<int> moved_before(moved.size() + 1, 0);  // prefix counts: a window without moved nodes is skipped
   for (std::size_t j = 0; j < moved.size(); ++j) moved_before[j + 1] = moved_before[j] + moved[j];
-  const auto S = static_cast<std::int64_t>(map.slots());
-  std::vector<std::uint8_t> changed(map.slots(), 0);
-  std::size_t deformed = 0;
+  // Deforms the surfels `which` selects whose nodes moved; returns how many.
+  auto deformWhere = [&](auto which) {
+    const auto S = static_cast<std::int64_t>(map.slots());
+    std::vector<std::uint8_t> changed(map.slots(), 0);
+    std::size_t deformed = 0;
 #pragma omp parallel for schedule(static, 4096) reduction(+ : deformed)
-  for (std::int64_t si = 0; si < S; ++si) {
-    const auto i = static_cast<std::size_t>(si);
-    if (!map.alive[i]) continue;
-    const auto [lo, hi] = graph.window(map.last_update[i]);
-    if (moved_before[static_cast<std::size_t>(hi)] == moved_before[static_cast<std::size_t>(lo)]) continue;
-    const NodeBinding b = graph.bind(map.position[i].cast<double>(), map.last_update[i]);
-    bool any = false;
-    for (int j = 0; j < b.count; ++j) any = any || moved[static_cast<std::size_t>(b.node[static_cast<std::size_t>(j)])];
-    if (!any) continue;
-    graph.deformSurfel(map.position[i], map.normal[i], b);
-    changed[i] = map.leftItsCell(i);
-    ++deformed;
+    for (std::int64_t si = 0; si < S; ++si) {
+      const auto i = static_cast<std::size_t>(si);
+      if (!map.alive[i] || !which(i)) continue;
+      const auto [lo, hi] = graph.window(map.last_update[i]);
+      if (moved_before[static_cast<std::size_t>(hi)] == moved_before[static_cast<std::size_t>(lo)]) continue;
+      const NodeBinding b = graph.bind(map.position[i].cast<double>(), map.last_update[i]);
+      bool any = false;
+      for (int j = 0; j < b.count; ++j) any = any || moved[static_cast<std::size_t>(b.node[static_cast<std::size_t>(j)])];
+      if (!any) continue;
+      graph.deformSurfel(map.position[i], map.normal[i], b);
+      changed[i] = map.leftItsCell(i);
+      ++deformed;
+    }
+    for (std::size_t i = 0; i < changed.size(); ++i)
+      if (changed[i]) map.moved(i);
+    return deformed;
+  };
+  auto elapsed = [&] { return std::chrono::duration<double, std::milli>(Clock::now() - t_apply).count(); };
+  if (P.stage == 0) {
+    // First pass: the active surfels (what the next frame is tracked against
+    // and fused into), every pose, the keyframes.
+    P.first_pass.assign(map.slots(), 0);
+    for (std::size_t i = 0; i < map.slots(); ++i) P.first_pass[i] = map.alive[i] && map.isActive(i, now);
+    P.deformed += deformWhere([&](std::size_t i) { return P.first_pass[i] != 0; });
+    for (std::size_t f = 0; f < trajectory.size(); ++f) {
+      trajectory[f] = graph.deformPose(trajectory[f], graph.bind(trajectory[f].translation(), static_cast<std::int32_t>(f)));
+    }
+    if (relocaliser) {
+      relocaliser->moveKeyframes(
+          [&](const Pose& T, int frame) { return graph.deformPose(T, graph.bind(T.translation(), frame)); });
+    }
+    pose = orthonormalized(graph.deformPose(pose, graph.bind(pose.translation(), now)));
+    P.first_pass_time = now;
+    P.stage = 1;
+    P.ms += elapsed();
+    if (config_.defer_apply) return std::nullopt;  // the rest at the end of the next frame
   }
-  for (std::size_t i = 0; i < changed.size(); ++i)
-    if (changed[i]) map.moved(i);
-  a.surfels_deformed = deformed;
-  for (std::size_t f = 0; f < trajectory.size(); ++f) {
-    trajectory[f] = graph.deformPose(trajectory[f], graph.bind(trajectory[f].translation(), static_cast<std::int32_t>(f)));
-  }
-  if (relocaliser) {
-    relocaliser->moveKeyframes(
-        [&](const Pose& T, int frame) { return graph.deformPose(T, graph.bind(T.translation(), frame)); });
-  }
-  pose = orthonormalized(graph.deformPose(pose, graph.bind(pose.translation(), now)));
+  // Second pass: the inactive surfels of the first pass. Surfels added or
+  // updated since were added or updated in the deformed map (their last
+  // update is after the first pass's active window began), and are left alone.
+  const int active_since = P.first_pass_time - map.config().active_window;
+  const std::size_t first_slots = P.first_pass.size();
+  P.deformed += deformWhere([&](std::size_t i) {
+    return i < first_slots && !P.first_pass[i] && map.last_update[i] < active_since;
+  });
+  LoopApplied a;
+  a.frame = P.frame;
+  a.applied_at = now;
+  a.surfels_deformed = P.deformed;
 
   // The revisited place: active surfels that now coincide with inactive ones
   // merge into them, and the inactive surfaces seen are active again.
@@ -320,7 +346,7 @@ std::optional<LoopApplied> LoopCloser::applyPending(map::SurfelMap& map, int now
       }
     }
   }
-  a.ms = std::chrono::duration<double, std::milli>(Clock::now() - t_apply).count();
+  a.ms = P.ms + elapsed();
   a.surfels_merged = merged;
   a.surfels_reactivated = reactivated;
   pending_.reset();

@@ -190,8 +190,8 @@ FrameResult Mapper::process(const cv::Mat& rgb, const cv::Mat& depth, std::optio
   r.times.semantics = semantics_ms;
   r.times.fuse = ms(t4, t5) - semantics_ms;
   if (loop_closer_.pending()) {
-    // The closure accepted at the previous frame: its deformation now, after
-    // this frame was tracked against and fused into the map as it was.
+    // The closure accepted at an earlier frame: a pass of its deformation now,
+    // after this frame was tracked against and fused into the map as it was.
     const auto l0 = Clock::now();
     r.loop_applied = loop_closer_.applyPending(map_, frame_, relocalise ? &relocaliser_ : nullptr, pose_, trajectory_);
     loop_ms += ms(l0, Clock::now());
@@ -229,8 +229,12 @@ std::optional<loop::LoopApplied> Mapper::flush() {
   if (!loop_closer_.pending() || frame_ == 0) return std::nullopt;
   // The last frame's pose is both pose_ and trajectory_.back(): each is
   // deformed once, bound at that frame, so they stay equal.
-  return loop_closer_.applyPending(map_, frame_ - 1, config_.relocalisation.enabled ? &relocaliser_ : nullptr, pose_,
-                                   trajectory_);
+  std::optional<loop::LoopApplied> applied;
+  while (loop_closer_.pending() && !applied) {
+    applied = loop_closer_.applyPending(map_, frame_ - 1, config_.relocalisation.enabled ? &relocaliser_ : nullptr,
+                                        pose_, trajectory_);
+  }
+  return applied;
 }
 
 }  // namespace instamap::pipeline

@@ -222,6 +222,17 @@ TEST(LoopClosure, ALocalLoopMovesTheDriftedSurfacesOntoTheOldOnesAndMergesThem) 
       EXPECT_EQ(r.m.size(), before);
       EXPECT_EQ(pose.matrix(), (r.drift * r.truth).matrix());
       EXPECT_FALSE(closer.attempt(r.m, tracker, tracker, in, pose, trajectory).has_value());
+      // First pass: the active (drifted) copy and the poses move, the
+      // inactive copy waits for the second, and nothing merges yet.
+      const std::vector<Eigen::Vector3f> positions_before = r.m.position;
+      EXPECT_FALSE(closer.applyPending(r.m, Revisit::now, nullptr, pose, trajectory).has_value());
+      EXPECT_TRUE(closer.pending());
+      EXPECT_EQ(r.m.size(), before);
+      EXPECT_LT((pose.translation() - r.truth.translation()).norm(), 0.003);
+      double drifted_moved = 0.0;
+      for (std::size_t i = r.per_copy; i < r.m.slots(); ++i) drifted_moved += (r.m.position[i] - positions_before[i]).norm();
+      EXPECT_GT(drifted_moved / static_cast<double>(r.m.slots() - r.per_copy), 0.01);
+      for (std::size_t i = 0; i < r.per_copy; ++i) ASSERT_EQ(r.m.position[i], positions_before[i]) << i;  // inactive: not yet
       const auto x = closer.applyPending(r.m, Revisit::now, nullptr, pose, trajectory);
       ASSERT_TRUE(x.has_value());
       EXPECT_EQ(x->frame, Revisit::now);

@@ -59,10 +59,12 @@ struct LoopClosureConfig {
   double max_mean_error_after = 0.01;  ///< metres: a closure whose constraints stay farther apart on average is rejected, (0, 1]
   double merge_distance = 1.0;         ///< a reactivated surfel absorbs an active one closer than this times its radius, [0, 10]
   double merge_normal_deg = 30.0;      ///< ... whose normal is within this angle, [0, 180]
-  /// Apply an accepted closure's deformation at the end of the next frame
-  /// (LoopCloser::applyPending; Mapper::flush after the last frame), so
-  /// that registration and optimisation fall in one frame and deforming the
-  /// map in the next; false: all in the frame of the attempt
+  /// Apply an accepted closure's deformation over the next two frames
+  /// (LoopCloser::applyPending; Mapper::flush after the last frame): the
+  /// active surfels and every pose at the end of the first, the inactive
+  /// surfels and the merging at the end of the second; so that registration
+  /// and optimisation, and each half of the deformation, fall in different
+  /// frames. false: all in the frame of the attempt
   bool defer_apply = true;
   DeformationGraphConfig graph;
 };
@@ -139,14 +141,17 @@ public:
   std::optional<LoopAttempt> attempt(map::SurfelMap& map, const tracking::JointTracker& tracker,
                                      const tracking::JointTracker& free_tracker, const FrameInput& in, Pose& pose,
                                      std::vector<Pose>& trajectory);
-  /// Whether an accepted closure waits to be applied.
+  /// Whether an accepted closure is not yet wholly applied.
   bool pending() const { return pending_.has_value(); }
-  /// Applies the pending closure's deformation (none pending: nothing): every
-  /// surfel whose nodes moved, every pose in `trajectory` (index = frame,
-  /// bound at its frame), `pose` (frame `now`'s), the relocaliser's
-  /// keyframes; then the active surfels that coincide with the revisited
-  /// inactive ones seen from `pose` merge into them, and those become active
-  /// again (updated at `now`).
+  /// Applies the pending closure's deformation (none pending: nothing), in
+  /// two passes (one per call with defer_apply, else both):
+  /// 1. the active surfels whose nodes moved, every pose in `trajectory`
+  ///    (index = frame, bound at its frame), `pose` (frame `now`'s), the
+  ///    relocaliser's keyframes; returns nothing yet (defer_apply);
+  /// 2. the surfels that were inactive at the first pass; then the active
+  ///    surfels that coincide with the revisited inactive ones seen from
+  ///    `pose` merge into them, and those become active again (updated at
+  ///    `now`); returns what the closure did, both passes together.
   std::optional<LoopApplied> applyPending(map::SurfelMap& map, int now, Relocaliser* relocaliser, Pose& pose,
                                           std::vector<Pose>& trajectory);
 
@@ -159,6 +164,11 @@ private:
   struct Pending {
     DeformationGraph graph;  // optimised
     int frame = 0;           // the attempt's
+    int stage = 0;           // 0: nothing applied yet, 1: the first pass done
+    std::vector<std::uint8_t> first_pass;  // per slot: deformed (or considered) in the first pass
+    int first_pass_time = 0;
+    std::size_t deformed = 0;
+    double ms = 0.0;
   };
   LoopClosureConfig config_;
   const map::SplatRenderer& renderer_;
