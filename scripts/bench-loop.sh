@@ -66,12 +66,12 @@ if closed:
 print(json.dumps(res))
 PY
 }
+# With and without loop closure one after the other for each sequence, so
+# that a change in the shared machine's load falls on both alike.
 {
-for m in on off; do
-  run loop-drift "$out/loop-drift" 1 $m
-  run loop "$out/loop" 1 $m
-  run arc "$out/arc" 0 $m
-  run fr1_desk "$data/tum_fr1_desk_9" 0 $m
-  run 7scenes "$seven" 0 $m
-done
+for m in on off; do run loop-drift "$out/loop-drift" 1 $m; done
+for m in on off; do run loop "$out/loop" 1 $m; done
+for m in on off; do run arc "$out/arc" 0 $m; done
+for m in on off; do run fr1_desk "$data/tum_fr1_desk_9" 0 $m; done
+for m in on off; do run 7scenes "$seven" 0 $m; done
 } | tee "$out/results.jsonl"

@@ -228,6 +228,7 @@ std::optional<LoopAttempt> LoopCloser::close(map::SurfelMap& map, const tracking
   const auto t_apply = Clock::now();
   a.solve_ms = std::chrono::duration<double, std::milli>(t_apply - t_graph).count();
   a.error_before = s.mean_error_before;
+  a.error_after = s.mean_error_after;
   if (!s.solved) {
     a.reason = "the deformation graph did not converge";
     return done();
