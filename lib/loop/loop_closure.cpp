@@ -240,9 +240,7 @@ std::optional<LoopAttempt> LoopCloser::close(map::SurfelMap& map, const tracking
 
   // Accepted: the deformation now or over the next two frames.
   a.accepted = true;
-  pending_.emplace();
-  pending_->graph = std::move(graph);
-  pending_->frame = in.now;
+  pending_.emplace(std::move(graph), in.now);
   if (!config_.defer_apply) {
     const std::optional<LoopApplied> x = applyPending(map, in.now, in.relocaliser, pose, trajectory);
     a.applied_at = x->applied_at;

@@ -20,6 +20,7 @@
 #include <functional>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "instamap/core/pose.hpp"
@@ -162,6 +163,9 @@ private:
                                    const Pose& guess, bool global, int keyframe, Pose& pose,
                                    std::vector<Pose>& trajectory);
   struct Pending {
+    // A constructor of its own: clang cannot default-construct a nested
+    // class with member initialisers inside std::optional of the enclosing one.
+    Pending(DeformationGraph g, int attempt_frame) : graph(std::move(g)), frame(attempt_frame) {}
     DeformationGraph graph;  // optimised
     int frame = 0;           // the attempt's
     int stage = 0;           // 0: nothing applied yet, 1: the first pass done
