@@ -37,6 +37,36 @@ bool passes(const SurfelMap& map, std::size_t i, SurfelFilter filter, int now) {
   return true;
 }
 
+/// The point index map's rule (renderPoints, renderPointIndices): a surfel
+/// goes to the one pixel its centre projects nearest to, when it lies between
+/// the near and far planes and faces the camera; the z-buffer key packs the
+/// centre's depth over the surfel's index.
+struct PointProjector {
+  Eigen::Matrix3f Rcw;
+  Eigen::Vector3f tcw;
+  float fx, fy, cx, cy, near, far;
+  int W, H;
+  PointProjector(const Pose& T_wc, const Intrinsics& K, const RenderConfig& c, int width, int height)
+      : Rcw(T_wc.linear().transpose().cast<float>()),
+        tcw((-T_wc.linear().transpose() * T_wc.translation()).cast<float>()),
+        fx(static_cast<float>(K.fx)), fy(static_cast<float>(K.fy)), cx(static_cast<float>(K.cx)),
+        cy(static_cast<float>(K.cy)), near(static_cast<float>(c.near)), far(static_cast<float>(c.far)), W(width),
+        H(height) {}
+  /// Surfel i's pixel (row-major) and key; false when it is not drawn.
+  bool operator()(const SurfelMap& map, std::uint32_t i, std::size_t& pixel, std::uint64_t& key) const {
+    const Eigen::Vector3f pc = Rcw * map.position[i] + tcw;
+    if (pc.z() < near || pc.z() > far) return false;
+    if ((Rcw * map.normal[i]).dot(pc) >= 0.0f) return false;  // back-facing
+    const float xf = fx * pc.x() / pc.z() + cx, yf = fy * pc.y() / pc.z() + cy;
+    if (xf < -0.5f || yf < -0.5f) return false;
+    const int u = static_cast<int>(xf + 0.5f), v = static_cast<int>(yf + 0.5f);  // nearest pixel
+    if (u >= W || v >= H) return false;
+    pixel = static_cast<std::size_t>(v * W + u);
+    key = pack(pc.z(), i);
+    return true;
+  }
+};
+
 /// Level l from level l-1 by taking one pixel of each 2x2 block (model
 /// vertices are 3D points, so no interpolation is needed).
 ModelLevel subsample(const ModelLevel& src) {
@@ -116,23 +146,17 @@ RenderedModel SplatRenderer::renderPoints(const SurfelMap& map, const Pose& T_wc
   const int W = width_, H = height_, N = W * H;
   cull(map, T_wc, out);
   for (int i = 0; i < N; ++i) zbuffer_[static_cast<std::size_t>(i)].store(kEmpty, std::memory_order_relaxed);
-  const Eigen::Matrix3f Rcw = T_wc.linear().transpose().cast<float>();
-  const Eigen::Vector3f tcw = (-T_wc.linear().transpose() * T_wc.translation()).cast<float>();
-  const float fx = static_cast<float>(K_.fx), fy = static_cast<float>(K_.fy), cx = static_cast<float>(K_.cx),
-              cy = static_cast<float>(K_.cy), near = static_cast<float>(config_.near), far = static_cast<float>(config_.far);
+  const PointProjector project(T_wc, K_, config_, W, H);
+  const Eigen::Matrix3f& Rcw = project.Rcw;
+  const Eigen::Vector3f& tcw = project.tcw;
+  const float fx = project.fx, fy = project.fy, cx = project.cx, cy = project.cy;
   const auto n_cand = static_cast<long>(candidates_.size());
 #pragma omp parallel for schedule(static)
   for (long k = 0; k < n_cand; ++k) {
     const std::uint32_t i = candidates_[static_cast<std::size_t>(k)];
-    if (!passes(map, i, filter, now)) continue;
-    const Eigen::Vector3f pc = Rcw * map.position[i] + tcw;
-    if (pc.z() < near || pc.z() > far) continue;
-    if ((Rcw * map.normal[i]).dot(pc) >= 0.0f) continue;  // back-facing
-    const float xf = fx * pc.x() / pc.z() + cx, yf = fy * pc.y() / pc.z() + cy;
-    if (xf < -0.5f || yf < -0.5f) continue;
-    const int u = static_cast<int>(xf + 0.5f), v = static_cast<int>(yf + 0.5f);  // nearest pixel
-    if (u >= W || v >= H) continue;
-    atomicMin(zbuffer_[static_cast<std::size_t>(v * W + u)], pack(pc.z(), i));
+    std::size_t pixel;
+    std::uint64_t key;
+    if (passes(map, i, filter, now) && project(map, i, pixel, key)) atomicMin(zbuffer_[pixel], key);
   }
   out.index.create(H, W, CV_32S);
   out.centre_px.create(H, W, CV_32FC2);
@@ -176,26 +200,17 @@ std::array<cv::Mat, 2> SplatRenderer::renderPointIndices(const SurfelMap& map, c
     zbuffer_[static_cast<std::size_t>(i)].store(kEmpty, std::memory_order_relaxed);
     other[static_cast<std::size_t>(i)].store(kEmpty, std::memory_order_relaxed);
   }
-  const Eigen::Matrix3f Rcw = T_wc.linear().transpose().cast<float>();
-  const Eigen::Vector3f tcw = (-T_wc.linear().transpose() * T_wc.translation()).cast<float>();
-  const float fx = static_cast<float>(K_.fx), fy = static_cast<float>(K_.fy), cx = static_cast<float>(K_.cx),
-              cy = static_cast<float>(K_.cy), near = static_cast<float>(config_.near), far = static_cast<float>(config_.far);
+  const PointProjector project(T_wc, K_, config_, W, H);
   const auto n_cand = static_cast<long>(candidates_.size());
 #pragma omp parallel for schedule(static)
   for (long k = 0; k < n_cand; ++k) {
     const std::uint32_t i = candidates_[static_cast<std::size_t>(k)];
     const bool a = passes(map, i, first, now), b = passes(map, i, second, now);
-    if (!a && !b) continue;
-    const Eigen::Vector3f pc = Rcw * map.position[i] + tcw;
-    if (pc.z() < near || pc.z() > far) continue;
-    if ((Rcw * map.normal[i]).dot(pc) >= 0.0f) continue;  // back-facing
-    const float xf = fx * pc.x() / pc.z() + cx, yf = fy * pc.y() / pc.z() + cy;
-    if (xf < -0.5f || yf < -0.5f) continue;
-    const int u = static_cast<int>(xf + 0.5f), v = static_cast<int>(yf + 0.5f);  // nearest pixel, as renderPoints
-    if (u >= W || v >= H) continue;
-    const std::uint64_t key = pack(pc.z(), i);
-    if (a) atomicMin(zbuffer_[static_cast<std::size_t>(v * W + u)], key);
-    if (b) atomicMin(other[static_cast<std::size_t>(v * W + u)], key);
+    std::size_t pixel;
+    std::uint64_t key;
+    if (!(a || b) || !project(map, i, pixel, key)) continue;
+    if (a) atomicMin(zbuffer_[pixel], key);
+    if (b) atomicMin(other[pixel], key);
   }
   std::array<cv::Mat, 2> out{cv::Mat(H, W, CV_32S), cv::Mat(H, W, CV_32S)};
 #pragma omp parallel for

@@ -216,8 +216,8 @@ void visitAll(Visitor& v, MapperConfig& c) {
   v.field("merge_distance", lc.merge_distance, "after a closure, an inactive surfel absorbs an active one closer than this times its radius", {0, 10});
   v.field("merge_normal_deg", lc.merge_normal_deg, "... whose normal is within this angle (degrees)", {0, 180});
   v.field("defer_apply", lc.defer_apply,
-          "apply an accepted closure's deformation at the end of the next frame (registration and optimisation in one "
-          "frame, deforming the map in the next); false: all in the frame of the attempt");
+          "spread an accepted closure over three frames: registration and optimisation, then the active surfels and "
+          "the poses, then the inactive surfels and the merging; false: all in the frame of the attempt");
   v.field("graph_surfels_per_node", lc.graph.surfels_per_node, "deformation graph: one node per this many surfels", {1, 1e7});
   v.field("graph_max_nodes", lc.graph.max_nodes, "deformation graph: most nodes", {2, 100000});
   v.field("graph_neighbours", lc.graph.neighbours, "deformation graph: k, the nodes moving a point and each node's neighbours", {1, 8});

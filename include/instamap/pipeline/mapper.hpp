@@ -50,8 +50,8 @@ struct FrameResult {
   int relocalised_keyframe = -1;
   /// A loop-closure attempt at this frame (after fusion), if one was made.
   std::optional<loop::LoopAttempt> loop_closure;
-  /// The deformation of a closure accepted at the previous frame, applied at
-  /// the end of this one (loop_closure.defer_apply).
+  /// A closure accepted at an earlier frame, whose deformation was completed
+  /// at the end of this one (its second pass; loop_closure.defer_apply).
   std::optional<loop::LoopApplied> loop_applied;
 };
 
@@ -82,9 +82,9 @@ public:
   /// Every processed frame's pose after all loop-closure deformations so far
   /// (index = frame; lost frames keep the pose they were held at).
   const std::vector<Pose>& finalTrajectory() const { return trajectory_; }
-  /// Applies a loop closure still pending: one accepted at the last frame
-  /// processed, whose deformation would otherwise come at the end of the
-  /// next frame (loop_closure.defer_apply). Call it after the last frame,
+  /// Completes a loop closure still pending: one accepted at one of the last
+  /// two frames processed, whose deformation would otherwise be finished at
+  /// the end of the next frames (loop_closure.defer_apply). Call it after the last frame,
   /// before reading the final map or trajectory; processing may go on
   /// afterwards. Returns what was applied, if anything.
   std::optional<loop::LoopApplied> flush();
