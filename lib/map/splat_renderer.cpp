@@ -32,6 +32,7 @@ bool passes(const SurfelMap& map, std::size_t i, SurfelFilter filter, int now) {
     case SurfelFilter::StableActive: return map.isStable(i) && map.isActive(i, now);
     case SurfelFilter::Active: return map.isActive(i, now);
     case SurfelFilter::StableInactive: return map.isStable(i) && !map.isActive(i, now);
+    case SurfelFilter::Stable: return map.isStable(i);
     case SurfelFilter::All: return true;
   }
   return true;

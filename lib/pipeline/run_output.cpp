@@ -30,7 +30,7 @@ std::vector<int> writeInstanceOutputs(const std::filesystem::path& out, const Ma
   makeDir(out / "objects");
   for (const auto& s : summaries) {
     io::writeSurfelPly(out / "objects" / semantics::objectFileName(s), m,
-                       [&](std::size_t i) { return m.objectInstance(i) == s.id; });
+                       [&](std::size_t i) { return m.isStable(i) && m.objectInstance(i) == s.id; });
   }
   io::writeSurfelPly(out / "map_instances.ply", m, {},
                      [&](std::size_t i) { return semantics::instanceColour(shown(m.objectInstance(i))); });

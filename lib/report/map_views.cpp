@@ -134,7 +134,7 @@ MapViews renderMapViews(const map::SurfelMap& m, const semantics::OutputInstance
     rc.far = (c - pose.translation()).norm() + 0.5 * static_cast<double>((hi - lo).norm()) + 0.1;
   }
   const map::SplatRenderer renderer(rc, K, width, height);
-  const map::RenderedModel r = renderer.render(m, pose, map::SurfelFilter::All, now, false);
+  const map::RenderedModel r = renderer.render(m, pose, map::SurfelFilter::Stable, now, false);
   MapViews out;
   out.rgb.create(height, width, CV_8UC3);
   out.instances.create(height, width, CV_8UC3);

@@ -8,7 +8,7 @@ std::vector<InstanceSummary> summarizeInstances(const map::SurfelMap& map, const
                                                 int min_observations) {
   std::vector<InstanceSummary> out(table.size());
   for (std::size_t i = 0; i < map.slots(); ++i) {
-    if (!map.alive[i]) continue;
+    if (!map.alive[i] || !map.isStable(i)) continue;  // the confirmed map only
     const int id = map.objectInstance(i);
     if (id <= 0 || static_cast<std::size_t>(id) > out.size()) continue;
     InstanceSummary& s = out[static_cast<std::size_t>(id - 1)];
@@ -99,7 +99,7 @@ OutputInstances::OutputInstances(const std::vector<int>& ids) {
 
 cv::Mat renderInstanceMask(const map::SplatRenderer& renderer, const map::SurfelMap& map, const Pose& pose, int now,
                            const OutputInstances& output) {
-  const map::RenderedModel m = renderer.render(map, pose, map::SurfelFilter::All, now, false);
+  const map::RenderedModel m = renderer.render(map, pose, map::SurfelFilter::Stable, now, false);
   cv::Mat out(m.instance.size(), CV_16UC1);
   for (int v = 0; v < out.rows; ++v) {
     const int* in = m.instance.ptr<int>(v);

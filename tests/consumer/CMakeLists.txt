@@ -23,12 +23,12 @@ if(INSTAMAP_PYTHON_BUILT)
   add_test(NAME package.python_clean COMMAND ${CMAKE_COMMAND} -E rm -rf ${CMAKE_CURRENT_BINARY_DIR}/py-seq)
   set_tests_properties(package.python_clean PROPERTIES FIXTURES_SETUP py_clean LABELS "package")
   add_test(NAME package.python_synth COMMAND ${prefix}/bin/instamap synth ${CMAKE_CURRENT_BINARY_DIR}/py-seq
-           --frames 6 --width 160 --height 120)
+           --frames 20 --width 160 --height 120)
   set_tests_properties(package.python_synth PROPERTIES FIXTURES_REQUIRED "pkg_installed;py_clean" FIXTURES_SETUP py_seq
                        LABELS "package")
   add_test(NAME package.python_example
            COMMAND ${INSTAMAP_PYTHON} ${PROJECT_SOURCE_DIR}/examples/python/map_sequence.py ${CMAKE_CURRENT_BINARY_DIR}/py-seq)
   set_tests_properties(package.python_example PROPERTIES FIXTURES_REQUIRED "pkg_installed;py_seq" LABELS "package"
                        ENVIRONMENT "PYTHONPATH=${prefix}/${INSTAMAP_PYTHON_INSTALL_DIR};PYTHONDONTWRITEBYTECODE=1"
-                       PASS_REGULAR_EXPRESSION "6 frames, [0-9]+ surfels.*ATE RMSE 0\\.0[0-9]+ m \\(6 pairs\\).*instance [0-9]+: ")
+                       PASS_REGULAR_EXPRESSION "20 frames, [0-9]+ surfels.*ATE RMSE 0\\.0[0-9]+ m \\(20 pairs\\).*instance [0-9]+: ")
 endif()

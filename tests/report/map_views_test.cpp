@@ -87,9 +87,11 @@ TEST(MapViews, MatchTheSceneAndTheReprojectedMasks) {
   const std::uint32_t background = pack(cv::Vec3b(grey[2], grey[1], grey[0])), empty = pack(cv::Vec3b(255, 255, 255));
   const Intrinsics& K = seq.camera().K;
 
-  // 1. At a frame's pose the instance picture is the reprojected mask in colour.
-  const report::MapViews at_frame = report::renderMapViews(mapper.map(), shown, K, W, H, cams.back(), mapper.frames());
-  const cv::Mat mask = semantics::renderInstanceMask(mapper.renderer(), mapper.map(), cams.back(), mapper.frames(), shown);
+  // 1. At a frame's pose the instance picture is the reprojected mask in colour
+  // (a frame from the middle: what the last frames saw first is not stable yet).
+  const Pose& middle = cams[cams.size() / 2];
+  const report::MapViews at_frame = report::renderMapViews(mapper.map(), shown, K, W, H, middle, mapper.frames());
+  const cv::Mat mask = semantics::renderInstanceMask(mapper.renderer(), mapper.map(), middle, mapper.frames(), shown);
   int same = 0, covered = 0;
   for (int v = 0; v < H; ++v) {
     for (int u = 0; u < W; ++u) {

@@ -27,7 +27,8 @@ enum class SurfelFilter {
   StableActive,  ///< model prediction for tracking
   Active,        ///< fusion association (stable and unstable)
   StableInactive,  ///< loop closure: stable surfels outside the active window
-  All            ///< evaluation (everything, e.g. the final map)
+  Stable,        ///< the confirmed map (exported masks): stable surfels, active or not
+  All            ///< everything (e.g. relocalisation, which needs every surface it can get)
 };
 
 /// Depth along the ray through pixel (u, v) where it meets the disc (camera

@@ -47,8 +47,8 @@ struct MapViews {
   cv::Mat instances;  ///< CV_8UC3 BGR, semantics::instanceColour of the output instance (grey: background)
 };
 
-/// Renders every live surfel of `map` from `pose` (no culling distance beyond
-/// what the pose needs).
+/// Renders every stable surfel of `map` from `pose` (no culling distance
+/// beyond what the pose needs): the confirmed map, as the masks show it.
 MapViews renderMapViews(const map::SurfelMap& map, const semantics::OutputInstances& shown, const Intrinsics& K,
                         int width, int height, const Pose& camera_to_world, int now);
 

@@ -29,8 +29,11 @@ struct InstanceSummary {
   Eigen::Vector3f box_min = Eigen::Vector3f::Zero(), box_max = Eigen::Vector3f::Zero();
 };
 
-/// One summary per instance of the table that owns at least one surfel and
-/// was detected in at least `min_observations` frames.
+/// One summary per instance of the table that owns at least one stable
+/// surfel and was detected in at least `min_observations` frames. Like every
+/// exported view of the map (masks, object files, pictures) it counts only
+/// the confirmed map: stable surfels, as ElasticFusion saves its model.
+/// Unstable surfels (seen too few times yet) are in map.ply only.
 std::vector<InstanceSummary> summarizeInstances(const map::SurfelMap& map, const InstanceTable& table,
                                                 int min_observations = 1);
 
@@ -63,8 +66,8 @@ private:
   std::vector<char> kept_;
 };
 
-/// Instance ids (CV_16UC1) of the map rendered as discs from a pose, passed
-/// through `output` (ids above 65535 become 0).
+/// Instance ids (CV_16UC1) of the map's stable surfels rendered as discs
+/// from a pose, passed through `output` (ids above 65535 become 0).
 cv::Mat renderInstanceMask(const map::SplatRenderer& renderer, const map::SurfelMap& map, const Pose& camera_to_world,
                            int now, const OutputInstances& output = OutputInstances::all());
 
