@@ -40,17 +40,18 @@ FusionStats SurfelFusion::fuse(SurfelMap& map, const preprocess::FramePyramid& f
   const Intrinsics& K = L0.K;
   const int W = frame.raw_depth.cols, H = frame.raw_depth.rows, N = W * H;
   candidate_.assign(static_cast<std::size_t>(N), kNone);
+  target_px_.assign(static_cast<std::size_t>(N), -1);
   doomed_.assign(static_cast<std::size_t>(N), kNone);
-  merged_.assign(static_cast<std::size_t>(N), kNone);
-  if (owner_size_ < map.slots()) {
-    // Grow geometrically; entries are kept at kNoOwner between frames.
-    const std::size_t n = std::max(map.slots(), 2 * owner_size_) + 1024;
-    auto grown = std::make_unique<std::atomic<std::uint64_t>[]>(n);
-    for (std::size_t i = 0; i < n; ++i) grown[i].store(kNoOwner, std::memory_order_relaxed);
-    owner_ = std::move(grown);
-    owner_size_ = n;
+  merged_.assign(static_cast<std::size_t>(N), -1);
+  // A surfel of the index map sits at exactly one pixel, so its owner is
+  // kept at that pixel: pixel-local, not at a scattered surfel slot.
+  if (owner_size_ != static_cast<std::size_t>(N)) {
+    owner_ = std::make_unique<std::atomic<std::uint64_t>[]>(static_cast<std::size_t>(N));
+    owner_size_ = static_cast<std::size_t>(N);
   }
   std::atomic<std::uint64_t>* owner = owner_.get();
+#pragma omp parallel for schedule(static)
+  for (int k = 0; k < N; ++k) owner[k].store(kNoOwner, std::memory_order_relaxed);
   const Eigen::Matrix3f R = T.linear().cast<float>();
   const Eigen::Vector3f t = T.translation().cast<float>();
   const float fx = static_cast<float>(K.fx), fy = static_cast<float>(K.fy), cx = static_cast<float>(K.cx),
@@ -77,6 +78,7 @@ FusionStats SurfelFusion::fuse(SurfelMap& map, const preprocess::FramePyramid& f
       const float win = depthWindow(config_, z);
       const Eigen::Vector3f n_w = R * Eigen::Vector3f(nr[u][0], nr[u][1], nr[u][2]);
       std::int64_t best = -1, best_stable = -1;
+      int best_px = -1, best_stable_px = -1;  // where they sit in the index map
       float best_d2 = 1e30f, best_stable_d2 = 1e30f, best_conf = 0.0f;
       for (int dy = -1; dy <= 1; ++dy) {
         const int y = v + dy;
@@ -107,29 +109,34 @@ FusionStats SurfelFusion::fuse(SurfelMap& map, const preprocess::FramePyramid& f
           if (d2 < best_d2 || (d2 == best_d2 && conf > best_conf)) {
             best_d2 = d2;
             best = j;
+            best_px = y * W + x;
             best_conf = conf;
           }
           if (stable && d2 < best_stable_d2) {
             best_stable_d2 = d2;
             best_stable = j;
+            best_stable_px = y * W + x;
           }
         }
       }
       if (best < 0) continue;  // no surfel for this pixel: a new one (pass 3)
       std::int64_t target = best;
+      int target_px = best_px;
       const auto B = static_cast<std::size_t>(best);
       if (config_.merge_redundant && best_stable >= 0 && best_stable != best && !map.isStable(B)) {
         // An unstable surfel coinciding with a stable one is redundant.
         const auto S = static_cast<std::size_t>(best_stable);
         if ((map.position[S] - map.position[B]).norm() < merge_factor * map.radius[S]) {
-          merged_[pix] = best;
+          merged_[pix] = best_px;
           target = best_stable;
+          target_px = best_stable_px;
         }
       }
       candidate_[pix] = target;
+      target_px_[pix] = target_px;
       const float d2 = target == best ? best_d2 : best_stable_d2;
       const std::uint64_t key = packOwner(d2, static_cast<std::uint32_t>(pix));
-      std::atomic<std::uint64_t>& slot = owner[static_cast<std::size_t>(target)];
+      std::atomic<std::uint64_t>& slot = owner[static_cast<std::size_t>(target_px)];
       std::uint64_t cur = slot.load(std::memory_order_relaxed);
       while (key < cur && !slot.compare_exchange_weak(cur, key, std::memory_order_relaxed)) {
       }
@@ -164,7 +171,7 @@ FusionStats SurfelFusion::fuse(SurfelMap& map, const preprocess::FramePyramid& f
       const std::int64_t c = candidate_[pix];
       if (c < 0) continue;
       const auto i = static_cast<std::size_t>(c);
-      if ((owner[i].load(std::memory_order_relaxed) & 0xFFFFFFFFu) != pix) {
+      if ((owner[static_cast<std::size_t>(target_px_[pix])].load(std::memory_order_relaxed) & 0xFFFFFFFFu) != pix) {
         candidate_[pix] = kCovered;
         continue;
       }
@@ -215,30 +222,33 @@ FusionStats SurfelFusion::fuse(SurfelMap& map, const preprocess::FramePyramid& f
   }
 
   // Pass 4: clean-up of surfels no pixel updated, then the owners' bookkeeping.
-  auto updatedThisFrame = [&](std::size_t i) { return owner[i].load(std::memory_order_relaxed) != kNoOwner; };
+  // The index map's surfel at pixel q was updated when q has an owner.
+  auto updatedThisFrame = [&](std::size_t q) { return owner[q].load(std::memory_order_relaxed) != kNoOwner; };
   for (std::size_t pix = 0; pix < doomed_.size(); ++pix) {
-    const std::int64_t d = doomed_[pix], m = merged_[pix];
-    if (d >= 0 && map.alive[static_cast<std::size_t>(d)] && !updatedThisFrame(static_cast<std::size_t>(d))) {
+    const std::int64_t d = doomed_[pix];  // the surfel at this very pixel
+    const int mq = merged_[pix];
+    if (d >= 0 && map.alive[static_cast<std::size_t>(d)] && !updatedThisFrame(pix)) {
       map.remove(static_cast<std::size_t>(d));
       ++stats.removed_free_space;
     }
-    if (m >= 0 && map.alive[static_cast<std::size_t>(m)] && !updatedThisFrame(static_cast<std::size_t>(m))) {
-      // Its pixel's measurement went to the stable surfel it coincides with.
-      map.remove(static_cast<std::size_t>(m));
-      ++stats.merged;
+    if (mq >= 0) {
+      const auto m = static_cast<std::size_t>(index_map.index.ptr<int>()[mq]);
+      if (map.alive[m] && !updatedThisFrame(static_cast<std::size_t>(mq))) {
+        // Its pixel's measurement went to the stable surfel it coincides with.
+        map.remove(m);
+        ++stats.merged;
+      }
     }
   }
-  // Owners (the only candidates left >= 0): reset their owner slot for the
-  // next frame and find those that left their cell (in parallel), then
-  // re-file those few in the spatial index (serially, in pixel order).
+  // Owners (the only candidates left >= 0): find those that left their cell
+  // (in parallel), then re-file those few in the spatial index (serially,
+  // in pixel order).
   const auto n_pix = static_cast<long>(candidate_.size());
 #pragma omp parallel for schedule(static)
   for (long pix = 0; pix < n_pix; ++pix) {
     const std::int64_t c = candidate_[static_cast<std::size_t>(pix)];
     if (c < 0) continue;
-    const auto i = static_cast<std::size_t>(c);
-    owner[i].store(kNoOwner, std::memory_order_relaxed);
-    if (!map.leftItsCell(i)) candidate_[static_cast<std::size_t>(pix)] = kCovered;
+    if (!map.leftItsCell(static_cast<std::size_t>(c))) candidate_[static_cast<std::size_t>(pix)] = kCovered;
   }
   for (std::size_t pix = 0; pix < candidate_.size(); ++pix) {
     if (candidate_[pix] >= 0) map.moved(static_cast<std::size_t>(candidate_[pix]));

@@ -81,6 +81,28 @@ TEST(SurfelFusion, RepeatedViewsUpdateInsteadOfAdding) {
   EXPECT_GT(stable, first.added / 10);
 }
 
+TEST(SurfelFusion, EachSurfelIsUpdatedOnceByThePixelNearestItsCentre) {
+  SurfelFusion f;
+  const auto frame = wall(1.5f);
+  SurfelMap empty;
+  const std::size_t valid = fuseOnce(f, empty, frame, 0).added;  // one new surfel per valid pixel
+  // One surfel on the wall, its centre on the ray of pixel (40, 30).
+  SurfelMap m;
+  Surfel s;
+  s.position = {(40.0f - 39.5f) / 60.0f * 1.5f, (30.0f - 29.5f) / 60.0f * 1.5f, 1.5f};
+  s.normal = {0, 0, -1};
+  s.radius = 0.02f;
+  s.confidence = 1.0f;
+  const auto i = static_cast<std::size_t>(m.add(s));
+  const FusionStats st = fuseOnce(f, m, frame, 1);
+  // All nine pixels of its window propose it; the centre pixel owns it and
+  // the other eight are covered by it: neither update nor new surfels.
+  EXPECT_EQ(st.updated, 1u);
+  EXPECT_EQ(st.added, valid - 9);
+  EXPECT_NEAR(m.confidence[i], 1.0f + measurementConfidence(40.0f, 30.0f, 39.5f, 29.5f, 0.6f), 1e-5f);
+  EXPECT_EQ(m.last_update[i], 1);
+}
+
 TEST(SurfelFusion, FreeSpaceViolationsAreRemoved) {
   SurfelFusion f;
   SurfelMap m;

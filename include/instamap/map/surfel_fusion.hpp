@@ -111,9 +111,12 @@ private:
   // Scratch reused across frames; per-frame work touches only what the
   // frame's pixels touch, never the whole map.
   mutable std::vector<std::int64_t> candidate_;  // per pixel: surfel proposed, -1 none, -2 covered
+  mutable std::vector<int> target_px_;           // per pixel: the index-map pixel of the surfel proposed
   mutable std::vector<std::int64_t> doomed_;     // per pixel: unstable surfel to remove, -1 none
-  mutable std::vector<std::int64_t> merged_;     // per pixel: surfel merged into a stable one, -1 none
-  mutable std::unique_ptr<std::atomic<std::uint64_t>[]> owner_;  // per surfel slot: packed (distance, pixel)
+  mutable std::vector<int> merged_;              // per pixel: index-map pixel of a surfel merged into a stable one, -1 none
+  // Per index-map pixel: packed (distance, pixel) of the pixel that owns the
+  // surfel there (each surfel sits at one pixel of the index map).
+  mutable std::unique_ptr<std::atomic<std::uint64_t>[]> owner_;
   mutable std::size_t owner_size_ = 0;
 };
 
