@@ -11,6 +11,7 @@ namespace instamap::map {
 namespace {
 
 constexpr std::uint64_t kEmpty = ~std::uint64_t{0};
+constexpr int kAhead = 8;  ///< pixels ahead whose surfel a resolve loop prefetches
 const float kNaN = std::numeric_limits<float>::quiet_NaN();
 
 /// Depth and index packed so that the smaller depth wins (positive floats
@@ -167,6 +168,16 @@ RenderedModel SplatRenderer::renderPoints(const SurfelMap& map, const Pose& T_wc
 #pragma omp parallel for
   for (int y = 0; y < H; ++y) {
     for (int x = 0; x < W; ++x) {
+      if (x + kAhead < W) {
+        // The surfels are scattered: fetch a few pixels ahead so the misses overlap.
+        const std::uint64_t ahead = zbuffer_[static_cast<std::size_t>(y * W + x + kAhead)].load(std::memory_order_relaxed);
+        if (ahead != kEmpty) {
+          const auto j = static_cast<std::size_t>(ahead & 0xFFFFFFFFu);
+          __builtin_prefetch(&map.position[j]);
+          __builtin_prefetch(&map.normal[j]);
+          __builtin_prefetch(&map.confidence[j]);
+        }
+      }
       const std::uint64_t key = zbuffer_[static_cast<std::size_t>(y * W + x)].load(std::memory_order_relaxed);
       if (key == kEmpty) {
         out.index.at<int>(y, x) = -1;
@@ -281,6 +292,16 @@ RenderedModel SplatRenderer::render(const SurfelMap& map, const Pose& T_wc, Surf
 #pragma omp parallel for
   for (int y = 0; y < H; ++y) {
     for (int x = 0; x < W; ++x) {
+      if (x + kAhead < W) {
+        // The surfels are scattered: fetch a few pixels ahead so the misses overlap.
+        const std::uint64_t ahead = zbuffer_[static_cast<std::size_t>(y * W + x + kAhead)].load(std::memory_order_relaxed);
+        if (ahead != kEmpty) {
+          const auto j = static_cast<std::size_t>(ahead & 0xFFFFFFFFu);
+          __builtin_prefetch(&map.colour[j]);
+          __builtin_prefetch(&map.normal[j]);
+          __builtin_prefetch(&map.instance[j]);
+        }
+      }
       std::uint64_t key = zbuffer_[static_cast<std::size_t>(y * W + x)].load(std::memory_order_relaxed);
       if (key != kEmpty && occluder) {
         // Hidden behind what the occluder (a measured depth) sees in front of it.

@@ -164,10 +164,25 @@ FusionStats SurfelFusion::fuse(SurfelMap& map, const preprocess::FramePyramid& f
     return m;
   };
   std::size_t updated = 0;
+  // The surfels are scattered in memory: their arrays are fetched a few
+  // pixels ahead, so that the misses overlap instead of coming one by one.
+  constexpr int kAhead = 8;
+  auto prefetch = [&](std::int64_t a) {
+    if (a < 0) return;
+    const auto k = static_cast<std::size_t>(a);
+    __builtin_prefetch(&map.position[k], 1);
+    __builtin_prefetch(&map.normal[k], 1);
+    __builtin_prefetch(&map.colour[k], 1);
+    __builtin_prefetch(&map.confidence[k], 1);
+    __builtin_prefetch(&map.radius[k], 1);
+    __builtin_prefetch(&map.last_update[k], 1);
+    __builtin_prefetch(&map.observations[k], 1);
+  };
 #pragma omp parallel for schedule(static) reduction(+ : updated)
   for (int v = 0; v < H; ++v) {
     for (int u = 0; u < W; ++u) {
       const std::size_t pix = static_cast<std::size_t>(v * W + u);
+      if (u + kAhead < W) prefetch(candidate_[pix + kAhead]);
       const std::int64_t c = candidate_[pix];
       if (c < 0) continue;
       const auto i = static_cast<std::size_t>(c);
