@@ -11,7 +11,6 @@ namespace instamap::map {
 namespace {
 
 constexpr std::uint64_t kEmpty = ~std::uint64_t{0};
-constexpr int kAhead = 8;  ///< pixels ahead whose surfel a resolve loop prefetches
 const float kNaN = std::numeric_limits<float>::quiet_NaN();
 
 /// Depth and index packed so that the smaller depth wins (positive floats
@@ -20,6 +19,16 @@ std::uint64_t pack(float depth, std::uint32_t index) {
   std::uint32_t bits;
   std::memcpy(&bits, &depth, sizeof bits);
   return (static_cast<std::uint64_t>(bits) << 32) | index;
+}
+
+/// The surfel the z-buffer holds kAhead pixels after (y, x) in its row, or
+/// -1. The resolve loops read one scattered surfel per pixel; fetching the
+/// one a few pixels ahead lets those cache misses overlap.
+constexpr int kAhead = 8;
+std::int64_t surfelAhead(const std::atomic<std::uint64_t>* zbuffer, int y, int x, int W) {
+  if (x + kAhead >= W) return -1;
+  const std::uint64_t key = zbuffer[static_cast<std::size_t>(y * W + x + kAhead)].load(std::memory_order_relaxed);
+  return key == kEmpty ? -1 : static_cast<std::int64_t>(key & 0xFFFFFFFFu);
 }
 
 void atomicMin(std::atomic<std::uint64_t>& slot, std::uint64_t value) {
@@ -168,15 +177,10 @@ RenderedModel SplatRenderer::renderPoints(const SurfelMap& map, const Pose& T_wc
 #pragma omp parallel for
   for (int y = 0; y < H; ++y) {
     for (int x = 0; x < W; ++x) {
-      if (x + kAhead < W) {
-        // The surfels are scattered: fetch a few pixels ahead so the misses overlap.
-        const std::uint64_t ahead = zbuffer_[static_cast<std::size_t>(y * W + x + kAhead)].load(std::memory_order_relaxed);
-        if (ahead != kEmpty) {
-          const auto j = static_cast<std::size_t>(ahead & 0xFFFFFFFFu);
-          __builtin_prefetch(&map.position[j]);
-          __builtin_prefetch(&map.normal[j]);
-          __builtin_prefetch(&map.confidence[j]);
-        }
+      if (const std::int64_t j = surfelAhead(zbuffer_.get(), y, x, W); j >= 0) {
+        __builtin_prefetch(&map.position[static_cast<std::size_t>(j)]);
+        __builtin_prefetch(&map.normal[static_cast<std::size_t>(j)]);
+        __builtin_prefetch(&map.confidence[static_cast<std::size_t>(j)]);
       }
       const std::uint64_t key = zbuffer_[static_cast<std::size_t>(y * W + x)].load(std::memory_order_relaxed);
       if (key == kEmpty) {
@@ -292,15 +296,10 @@ RenderedModel SplatRenderer::render(const SurfelMap& map, const Pose& T_wc, Surf
 #pragma omp parallel for
   for (int y = 0; y < H; ++y) {
     for (int x = 0; x < W; ++x) {
-      if (x + kAhead < W) {
-        // The surfels are scattered: fetch a few pixels ahead so the misses overlap.
-        const std::uint64_t ahead = zbuffer_[static_cast<std::size_t>(y * W + x + kAhead)].load(std::memory_order_relaxed);
-        if (ahead != kEmpty) {
-          const auto j = static_cast<std::size_t>(ahead & 0xFFFFFFFFu);
-          __builtin_prefetch(&map.colour[j]);
-          __builtin_prefetch(&map.normal[j]);
-          __builtin_prefetch(&map.instance[j]);
-        }
+      if (const std::int64_t j = surfelAhead(zbuffer_.get(), y, x, W); j >= 0) {
+        __builtin_prefetch(&map.colour[static_cast<std::size_t>(j)]);
+        __builtin_prefetch(&map.normal[static_cast<std::size_t>(j)]);
+        __builtin_prefetch(&map.instance[static_cast<std::size_t>(j)]);
       }
       std::uint64_t key = zbuffer_[static_cast<std::size_t>(y * W + x)].load(std::memory_order_relaxed);
       if (key != kEmpty && occluder) {
