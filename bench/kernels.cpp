@@ -20,6 +20,7 @@
 #include "instamap/synth/detector_sim.hpp"
 #include "instamap/semantics/boundary_refinement.hpp"
 #include "instamap/semantics/instance_fusion.hpp"
+#include "instamap/semantics/label_islands.hpp"
 
 using namespace instamap;
 
@@ -146,6 +147,39 @@ void BM_Semantics(benchmark::State& state) {
   state.counters["detections"] = static_cast<double>(det.instances.size());
 }
 BENCHMARK(BM_Semantics)->Unit(benchmark::kMillisecond);
+
+/// One label-island pass (semantics.islands) over the fixture's map with
+/// every surfel confirmed and labelled with the object its centre projects
+/// to in the last frame's ground truth (the pass runs every
+/// semantics.islands_interval frames).
+void BM_LabelIslands(benchmark::State& state) {
+  auto& f = fixture();
+  map::SurfelMap labelled = f.surfels;
+  const Pose Tcw = f.pose.inverse();
+  const Intrinsics& K = f.K;
+  for (std::size_t i = 0; i < labelled.slots(); ++i) {
+    if (!labelled.alive[i]) continue;
+    labelled.confidence[i] = 2.0f * labelled.stableConfidence();
+    const Eigen::Vector3d p = Tcw * labelled.position[i].cast<double>();
+    const int u = static_cast<int>(std::lround(K.fx * p.x() / p.z() + K.cx));
+    const int v = static_cast<int>(std::lround(K.fy * p.y() / p.z() + K.cy));
+    if (p.z() <= 0.0 || u < 0 || v < 0 || u >= f.raw.labels.cols || v >= f.raw.labels.rows) continue;
+    labelled.instance[i] = f.raw.labels.at<std::uint16_t>(v, u);
+    labelled.p_object[i] = labelled.instance[i] != 0 ? 1.0f : 0.0f;
+  }
+  semantics::LabelIslandStats stats;
+  for (auto _ : state) {
+    state.PauseTiming();
+    map::SurfelMap copy = labelled;
+    state.ResumeTiming();
+    stats = semantics::clearLabelIslands(copy, {});
+    benchmark::DoNotOptimize(stats);
+  }
+  state.counters["object_surfels"] = static_cast<double>(stats.surfels);
+  state.counters["pieces"] = static_cast<double>(stats.pieces);
+  state.counters["surfels"] = static_cast<double>(labelled.size());
+}
+BENCHMARK(BM_LabelIslands)->Unit(benchmark::kMillisecond);
 
 // Loop closure (issue 12): a deformation graph of a 7-Scenes-sized map
 // (1.5 M surfels: 300 nodes) along a 600-frame path, 1400 constraints (a

@@ -65,6 +65,7 @@ add_library(instamap
   semantics/instance_extent.cpp
   semantics/geometric_outline.cpp
   semantics/boundary_refinement.cpp
+  semantics/label_islands.cpp
   semantics/instance_export.cpp
   util/base64.cpp
   util/simd.cpp

@@ -6,8 +6,8 @@
 #
 # The arcs are mapped with every combination of
 #   boundary: outline (masks moved to depth edges and creases, then the
-#             paper's refinement; the default) | paper (the paper's
-#             refinement only) | none
+#             paper's refinement, and label islands dropped; the default) |
+#             paper (the paper's refinement only) | none
 #   p_o:      new (frames that missed an established instance are skipped;
 #             the default) | paper (averaged over every observing frame)
 # and the orbit with `paper` (the paper's association, p_o and refinement)
@@ -31,13 +31,13 @@ mkdir -p "$out/config"
 [ -f "$out/orbit/groundtruth.txt" ] || "$bin" synth "$out/orbit" --frames 1200 --seed 3 > /dev/null
 cfg() { echo "{\"semantics\": {$2}}" > "$out/config/$1.json"; }
 cfg default ''
-cfg paper '"extent_association": false, "skip_missed_frames": false, "outline": false'
+cfg paper '"extent_association": false, "skip_missed_frames": false, "outline": false, "islands": false'
 cfg outline-new ''
 cfg outline-paper '"skip_missed_frames": false'
-cfg paper-new '"outline": false'
-cfg paper-paper '"outline": false, "skip_missed_frames": false'
-cfg none-new '"outline": false, "refine": false'
-cfg none-paper '"outline": false, "refine": false, "skip_missed_frames": false'
+cfg paper-new '"outline": false, "islands": false'
+cfg paper-paper '"outline": false, "skip_missed_frames": false, "islands": false'
+cfg none-new '"outline": false, "refine": false, "islands": false'
+cfg none-paper '"outline": false, "refine": false, "skip_missed_frames": false, "islands": false'
 runs=()
 for seq in arc arc-bleed arc-coarse; do
   for v in outline-new outline-paper paper-new paper-paper none-new none-paper; do runs+=("$seq:$v"); done

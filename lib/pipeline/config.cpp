@@ -149,6 +149,15 @@ void visitAll(Visitor& v, MapperConfig& c) {
   v.field("refine_window", b.window, "n: frames per decision (1..254)", {1, 254});
   v.field("refine_sigma", b.sigma, "sigma_object: theta needed at the end of the window to assign the surfel", {0, 254});
   v.field("refine_assign_radius_px", b.assign_radius_px, "search radius (pixels) for the closest instance at assignment", {0, 64});
+  auto& il = c.semantics.islands;
+  v.field("islands", il.enabled,
+          "drop the labels of an instance's small connected pieces (stray surfels a bleeding mask labelled)");
+  v.field("islands_interval", il.interval, "frames between label-island passes (and one before the outputs)", {1, 1000});
+  v.field("islands_link_factor", il.link_factor,
+          "stable object surfels are connected when their centres are at most this times the sum of their radii apart",
+          {0.5, 4});
+  v.field("islands_min_fraction", il.min_fraction,
+          "a piece with fewer surfels than this times its instance's largest piece is an island", {0, 1});
 
   v.section("relocalisation");
   auto& rl = c.relocalisation;

@@ -181,6 +181,11 @@ FrameResult Mapper::process(const cv::Mat& rgb, const cv::Mat& depth, std::optio
       r.fusion = fusion_.fuse(map_, frame, index, pose_, frame_, &sem.pixels);
       const auto s2 = Clock::now();
       r.semantics.refinement = refiner_.apply(map_, index, sem.pixels);
+      const auto& ic = config_.semantics.islands;
+      if (ic.enabled && (frame_ + 1) % ic.interval == 0) {
+        r.semantics.islands = semantics::clearLabelIslands(map_, ic);
+        island_labels_cleared_ += r.semantics.islands.cleared;
+      }
       semantics_ms = ms(s0, s1) + ms(s2, Clock::now());
     } else {
       r.fusion = fusion_.fuse(map_, frame, index, pose_, frame_);
@@ -226,14 +231,14 @@ FrameResult Mapper::process(const cv::Mat& rgb, const cv::Mat& depth, std::optio
 }
 
 std::optional<loop::LoopApplied> Mapper::flush() {
-  if (!loop_closer_.pending() || frame_ == 0) return std::nullopt;
+  std::optional<loop::LoopApplied> applied;
   // The last frame's pose is both pose_ and trajectory_.back(): each is
   // deformed once, bound at that frame, so they stay equal.
-  std::optional<loop::LoopApplied> applied;
-  while (loop_closer_.pending() && !applied) {
+  while (frame_ > 0 && loop_closer_.pending() && !applied) {
     applied = loop_closer_.applyPending(map_, frame_ - 1, config_.relocalisation.enabled ? &relocaliser_ : nullptr,
                                         pose_, trajectory_);
   }
+  if (semantic_) island_labels_cleared_ += semantics::clearLabelIslands(map_, config_.semantics.islands).cleared;
   return applied;
 }
 

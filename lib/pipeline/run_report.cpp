@@ -63,6 +63,7 @@ json::Value RunReport::semanticsJson(const Mapper& mapper, std::size_t skipped_f
   j.set("frames_with_skipped_detections", skipped_frames);
   j.set("refinement_assigned", refined_);
   j.set("refinement_resets", refine_resets_);
+  j.set("island_labels_cleared", mapper.islandLabelsCleared());
   std::vector<double> sem;
   for (const auto& x : times_) sem.push_back(x.semantics);
   j.set("semantics_ms", stats(sem));

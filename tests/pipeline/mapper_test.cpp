@@ -169,3 +169,41 @@ TEST(Config, TheMapperRefusesAnInvalidConfigAndTinyImages) {
   EXPECT_THROW(make(pipeline::MapperConfig{}, 3, 3), InputError);
   EXPECT_NO_THROW(make(pipeline::MapperConfig{}, 16, 16));
 }
+
+TEST(Mapper, FlushDropsLabelIslandsBeforeTheOutputsAreRead) {
+  test::TempDir tmp;
+  test::makeSmallSequence(tmp / "seq", 12, 160, 120);
+  const auto seq = io::Sequence::open(tmp / "seq");
+  pipeline::MapperConfig cfg;
+  pipeline::Mapper mapper(cfg, seq.camera(), 160, 120, std::make_unique<tracking::ConstantRgbWeight>(0.0));
+  mapper.enableSemantics();
+  semantics::PredictionsSegmenter seg(tmp / "seq" / "predictions", true);
+  for (std::size_t i = 0; i < seq.size(); ++i) {
+    const auto f = seq.load(i);
+    const auto det = seg.segment({i, f.info.stem, f.rgb.size(), &f.rgb});
+    mapper.process(f.rgb, f.depth, std::nullopt, det ? &*det : nullptr);
+  }
+  // The largest instance, and a stray confirmed surfel with its label 1 m away.
+  std::map<int, int> count;
+  for (std::size_t i = 0; i < mapper.map().slots(); ++i)
+    if (mapper.map().alive[i] && mapper.map().isStable(i) && mapper.map().objectInstance(i) != 0)
+      ++count[mapper.map().objectInstance(i)];
+  ASSERT_FALSE(count.empty());
+  const auto largest = std::max_element(count.begin(), count.end(), [](auto& a, auto& b) { return a.second < b.second; });
+  ASSERT_GT(largest->second, 100);
+  map::Surfel stray;
+  stray.position = mapper.pose().translation().cast<float>() + Eigen::Vector3f(1.0f, 1.0f, 1.0f);
+  stray.radius = 0.005f;
+  stray.confidence = 2.0f * mapper.map().stableConfidence();
+  stray.instance = largest->first;
+  stray.p_object = 0.9f;
+  const auto s = static_cast<std::size_t>(mapper.map().add(stray));
+  const std::size_t before = mapper.islandLabelsCleared();
+  mapper.flush();
+  EXPECT_EQ(mapper.map().objectInstance(s), 0);
+  EXPECT_GE(mapper.islandLabelsCleared(), before + 1);
+  std::size_t kept = 0;
+  for (std::size_t i = 0; i < mapper.map().slots(); ++i)
+    kept += mapper.map().alive[i] && mapper.map().isStable(i) && mapper.map().objectInstance(i) == largest->first;
+  EXPECT_GT(kept, static_cast<std::size_t>(largest->second) * 9 / 10);  // the object itself keeps its labels
+}

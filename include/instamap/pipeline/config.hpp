@@ -12,6 +12,7 @@
 #include "instamap/preprocess/frame_preprocessor.hpp"
 #include "instamap/semantics/boundary_refinement.hpp"
 #include "instamap/semantics/instance_fusion.hpp"
+#include "instamap/semantics/label_islands.hpp"
 #include "instamap/tracking/joint_tracker.hpp"
 #include "instamap/util/json.hpp"
 
@@ -26,6 +27,7 @@ struct PipelineConfig {
 struct SemanticsConfig {
   semantics::InstanceFusionConfig association;
   semantics::RefinementConfig refinement;
+  semantics::LabelIslandConfig islands;
   int min_observations = 3;  ///< instances detected in fewer frames are not output (false positives)
 };
 

@@ -28,6 +28,7 @@ struct StageTimes {  ///< milliseconds
 struct SemanticsResult {
   int detections = 0, matched = 0, created = 0, merged = 0;  ///< merged: instances found to be one object
   semantics::RefinementStats refinement;
+  semantics::LabelIslandStats islands;  ///< label islands dropped at this frame (every semantics.islands_interval frames)
 };
 
 struct FrameResult {
@@ -87,7 +88,11 @@ public:
   /// the end of the next frames (loop_closure.defer_apply). Call it after the last frame,
   /// before reading the final map or trajectory; processing may go on
   /// afterwards. Returns what was applied, if anything.
+  /// With semantics it also drops the labels of the map's label islands
+  /// (semantics.islands), so that the outputs read a map just cleaned.
   std::optional<loop::LoopApplied> flush();
+  /// Surfel labels dropped as label islands so far (semantics.islands).
+  std::size_t islandLabelsCleared() const { return island_labels_cleared_; }
   const loop::Relocaliser& relocaliser() const { return relocaliser_; }
   /// True while tracking is lost and relocalisation has not yet succeeded.
   bool relocalising() const { return lost_since_ >= 0; }
@@ -112,6 +117,7 @@ private:
   semantics::SurfaceImage surface_;  // the surface mask outlines follow (reused between frames)
   bool semantic_ = false;
   int frame_ = 0;
+  std::size_t island_labels_cleared_ = 0;
   Pose pose_ = Pose::Identity();
   Pose motion_ = Pose::Identity();  // last inter-frame motion (camera frame)
 };
