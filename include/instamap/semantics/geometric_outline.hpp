@@ -14,9 +14,8 @@
 ///     depth jump between the two, and no crease between the new point and
 ///     the one `crease_reach_px` pixels behind it (a smoothed crease turns
 ///     a little at each pixel);
-///     convex edges pass inside the mask (a box's edges), and beyond it
-///     with `convex_passes` (the default: a box's or a book's side face
-///     that the mask missed is reached over its edge);
+///     convex edges pass inside the mask (a box's edges), beyond it only
+///     with `convex_passes`;
 ///   - growth may leave the mask by at most `grow_px` pixels (0: it only
 ///     cuts), so a missed rim is reached up to the object's true boundary;
 ///   - mask pixels it does not reach are cut (p = 0) unless they have no
@@ -42,7 +41,7 @@ struct GeometricOutlineConfig {
   int grow_px = 6;               ///< how far beyond the mask the outline may reach (0 = only cut)
   double depth_step = 0.01;      ///< metres off the tangent plane between neighbours at 1 m, times z^2 beyond
   double crease_deg = 35.0;      ///< a larger normal change across a step is a crease
-  bool convex_passes = true;     ///< convex creases pass beyond the mask too (inside it they always do)
+  bool convex_passes = false;    ///< convex creases pass beyond the mask too (inside it they always do)
   /// A step's new normal is compared with the one this many pixels behind
   /// (a smoothed crease turns over several pixels, a little at each).
   int crease_reach_px = 3;
