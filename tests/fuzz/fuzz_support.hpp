@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <string>
 
 #include <unistd.h>
@@ -26,6 +27,16 @@ inline std::filesystem::path writeInput(const std::string& name, const std::uint
   std::ofstream out(file, std::ios::binary | std::ios::trunc);
   out.write(reinterpret_cast<const char*>(data), static_cast<std::streamsize>(size));
   return file;
+}
+
+/// Copies a scratch file through streams, which retry an interrupted write:
+/// std::filesystem::copy_file may use sendfile and fail with EINTR when one
+/// of libFuzzer's signals arrives mid-copy (seen once, as a false crash).
+inline void copyFile(const std::filesystem::path& from, const std::filesystem::path& to) {
+  std::ifstream in(from, std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::ofstream out(to, std::ios::binary | std::ios::trunc);
+  out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
 }
 
 }  // namespace instamap::fuzz

@@ -25,14 +25,14 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const fs::path seq = instamap::fuzz::scratch() / "seq";
   fs::create_directories(seq);
   fs::remove(seq / "associations.txt");
-  fs::copy_file(file, seq / "rgb.txt", fs::copy_options::overwrite_existing);
-  fs::copy_file(file, seq / "depth.txt", fs::copy_options::overwrite_existing);
+  instamap::fuzz::copyFile(file, seq / "rgb.txt");
+  instamap::fuzz::copyFile(file, seq / "depth.txt");
   try {
     const auto s = instamap::io::Sequence::open(seq);
     if (s.size() == 0) __builtin_trap();
   } catch (const instamap::InputError&) {
   }
-  fs::copy_file(file, seq / "associations.txt", fs::copy_options::overwrite_existing);
+  instamap::fuzz::copyFile(file, seq / "associations.txt");
   try {
     const auto s = instamap::io::Sequence::open(seq);
     for (std::size_t i = 1; i < s.size(); ++i)
