@@ -185,6 +185,7 @@ FrameResult Mapper::process(const cv::Mat& rgb, const cv::Mat& depth, std::optio
       if (ic.enabled && (frame_ + 1) % ic.interval == 0) {
         r.semantics.islands = semantics::clearLabelIslands(map_, ic);
         island_labels_cleared_ += r.semantics.islands.cleared;
+        islands_clean_at_ = frame_ + 1;
       }
       semantics_ms = ms(s0, s1) + ms(s2, Clock::now());
     } else {
@@ -238,7 +239,13 @@ std::optional<loop::LoopApplied> Mapper::flush() {
     applied = loop_closer_.applyPending(map_, frame_ - 1, config_.relocalisation.enabled ? &relocaliser_ : nullptr,
                                         pose_, trajectory_);
   }
-  if (semantic_) island_labels_cleared_ += semantics::clearLabelIslands(map_, config_.semantics.islands).cleared;
+  // Callers flush before every read of the map (the Python API does): a
+  // pass is needed only when frames were fused, or a closure moved surfels,
+  // since the last one.
+  if (semantic_ && (islands_clean_at_ != frame_ || applied)) {
+    island_labels_cleared_ += semantics::clearLabelIslands(map_, config_.semantics.islands).cleared;
+    islands_clean_at_ = frame_;
+  }
   return applied;
 }
 

@@ -89,7 +89,8 @@ public:
   /// before reading the final map or trajectory; processing may go on
   /// afterwards. Returns what was applied, if anything.
   /// With semantics it also drops the labels of the map's label islands
-  /// (semantics.islands), so that the outputs read a map just cleaned.
+  /// (semantics.islands), so that the outputs read a map just cleaned; once
+  /// per map state: again only after more frames or an applied closure.
   std::optional<loop::LoopApplied> flush();
   /// Surfel labels dropped as label islands so far (semantics.islands).
   std::size_t islandLabelsCleared() const { return island_labels_cleared_; }
@@ -118,6 +119,7 @@ private:
   bool semantic_ = false;
   int frame_ = 0;
   std::size_t island_labels_cleared_ = 0;
+  int islands_clean_at_ = -1;  // frames_ when the last label-island pass ran (-1: none yet)
   Pose pose_ = Pose::Identity();
   Pose motion_ = Pose::Identity();  // last inter-frame motion (camera frame)
 };
