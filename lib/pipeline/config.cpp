@@ -130,6 +130,10 @@ void visitAll(Visitor& v, MapperConfig& c) {
           {0, 1, true});
   v.field("outline_crease_deg", a.outline.crease_deg, "a larger normal change (over outline_crease_reach_px) is a crease",
           {0, 180, true});
+  v.field("outline_edge_incidence_deg", a.outline.edge_incidence_deg,
+          "a step along the line of sight steeper than a surface seen at this incidence is a depth edge, whatever the "
+          "normals (90 = off)",
+          {45.0, 90.0});
   v.field("outline_convex_passes", a.outline.convex_passes,
           "convex creases do not stop the outline beyond the mask either (inside it they never do: a box's edges)");
   v.field("outline_crease_reach_px", a.outline.crease_reach_px,

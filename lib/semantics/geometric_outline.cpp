@@ -1,6 +1,7 @@
 #include "instamap/semantics/geometric_outline.hpp"
 
 #include <cmath>
+#include <limits>
 #include <vector>
 
 #include <opencv2/imgproc.hpp>
@@ -33,7 +34,10 @@ cv::Mat geometricOutline(const cv::Mat& soft, double mask_threshold, const cv::M
     core_pixels = cv::countNonZero(core);
   }
   const auto step = static_cast<float>(config.depth_step);
-  const auto cos_crease = static_cast<float>(std::cos(config.crease_deg * 3.14159265358979323846 / 180.0));
+  constexpr double kRad = 3.14159265358979323846 / 180.0;
+  const auto cos_crease = static_cast<float>(std::cos(config.crease_deg * kRad));
+  const float tan_incidence = config.edge_incidence_deg >= 90.0 ? std::numeric_limits<float>::infinity()
+                                                                 : static_cast<float>(std::tan(config.edge_incidence_deg * kRad));
   cv::Mat reached = cv::Mat::zeros(box.size(), CV_8UC1);
   std::vector<cv::Point> queue;
   double core_sum = 0.0;
@@ -79,7 +83,7 @@ cv::Mat geometricOutline(const cv::Mat& soft, double mask_threshold, const cv::M
       const cv::Point b = r + box.tl();
       const cv::Vec3f& xb = vertex.at<cv::Vec3f>(b);
       const cv::Vec3f& nb = normal.at<cv::Vec3f>(b);
-      if (!validPoint(xb, nb) || !depthContinuous(x, n, xb, nb, step)) continue;
+      if (!validPoint(xb, nb) || !depthContinuous(x, n, xb, nb, step, tan_incidence)) continue;
       // The crease test looks back along the step's direction: the new point
       // against the one up to `reach` pixels behind it, so a smoothed crease
       // stops growth where its turn adds up, and a sharp one right at it.

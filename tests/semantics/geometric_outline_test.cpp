@@ -1,9 +1,19 @@
 // Issue 10: mask outlines moved to depth edges and creases.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "instamap/io/sequence.hpp"
+#include "instamap/preprocess/frame_preprocessor.hpp"
 #include "instamap/semantics/geometric_outline.hpp"
+#include "instamap/semantics/segmenter.hpp"
+#include "support/test_support.hpp"
 
 using namespace instamap::semantics;
 
@@ -200,4 +210,90 @@ TEST(GeometricOutline, SurfaceGeometryTakesSurfelsOnTheSurfaceAndTheFrameElsewhe
   EXPECT_EQ(surface.vertex.at<cv::Vec3f>(0, 0)[2], 0.0f);
   EXPECT_EQ(surface.vertex.at<cv::Vec3f>(0, 1)[2], 0.0f);
   EXPECT_FLOAT_EQ(surface.vertex.at<cv::Vec3f>(0, 2)[2], 1.0f);
+}
+
+TEST(GeometricOutline, SteepStepRule) {
+  const float tan80 = std::tan(80.0f * 3.14159265f / 180.0f);
+  // A plane seen at 80 degrees (1 mm across, 5.7 mm deeper): not steep.
+  EXPECT_FALSE(steepStep({0, 0, 1}, {0.001f, 0, 1.0057f}, tan80, 0.005f));
+  // A jump of 30 cm behind a silhouette, 1 mm across: steep.
+  EXPECT_TRUE(steepStep({0, 0, 1}, {0.001f, 0, 1.3f}, tan80, 0.005f));
+  // Within the noise window it is not, however small the step across.
+  EXPECT_FALSE(steepStep({0, 0, 1}, {0, 0, 1.004f}, tan80, 0.005f));
+  // Off the optical axis the line of sight is the points' own ray, not z.
+  const cv::Vec3f far_off(0.5f, 0, 1), along_ray = far_off * 1.3f;
+  EXPECT_TRUE(steepStep(far_off, along_ray + cv::Vec3f(0, 0.001f, 0), tan80, 0.005f));
+  EXPECT_FALSE(steepStep(far_off, far_off + cv::Vec3f(0.001f, 0, 0.005f), tan80, 0.005f))
+      << "a step mostly across the ray there";
+  // Normals estimated across the jump lie nearly along it on both sides: the
+  // tangent planes alone take the jump for a surface, the steep test does not.
+  const cv::Vec3f mixed = cv::normalize(cv::Vec3f(-1, 0, -0.003f));
+  const cv::Vec3f x1(0, 0, 1), x2(-0.001f, 0, 1.3f);
+  EXPECT_TRUE(depthContinuous(x1, mixed, x2, mixed, 0.01f));
+  EXPECT_FALSE(depthContinuous(x1, mixed, x2, mixed, 0.01f, tan80));
+  EXPECT_TRUE(depthContinuous(x1, {0, 0, -1}, {0.001f, 0, 1.005f}, {0, 0, -1}, 0.01f, tan80)) << "a plain surface";
+}
+
+// Frame 0 of the built-in scene (320x240, Kinect noise) with its simulated
+// (under-segmenting) detections, outlined with convex edges passing beyond
+// the masks: no outline may cross its object's silhouette onto what lies
+// behind it.
+TEST(GeometricOutline, OnTheBuiltInSceneNoOutlineCrossesASilhouette) {
+  instamap::test::TempDir tmp;
+  instamap::test::makeSmallSequence(tmp / "seq", 1, 320, 240);
+  const auto seq = instamap::io::Sequence::open(tmp / "seq");
+  const auto f = seq.load(0);
+  const instamap::preprocess::FramePreprocessor pre({}, seq.camera().K, seq.camera().depth_units_per_metre);
+  const auto pyr = pre.process(f.rgb, f.depth);
+  const cv::Mat& vertex = pyr.levels[0].vertex;
+  cv::Mat labels = cv::imread((tmp / "seq" / "labels" / (f.info.stem + ".png")).string(), cv::IMREAD_UNCHANGED);
+  ASSERT_FALSE(labels.empty());
+  labels.convertTo(labels, CV_32S);
+  PredictionsSegmenter seg(tmp / "seq" / "predictions", true);
+  const auto det = seg.segment({0, f.info.stem, f.rgb.size(), &f.rgb});
+  ASSERT_TRUE(det && det->instances.size() >= 3);
+  struct Strays {
+    int off = 0;     // outline pixels more than 2 px from the object
+    int behind = 0;  // of them, more than 5 cm deeper than every object pixel within 5 px
+  };
+  auto strays = [&](double incidence_deg, bool convex) {
+    GeometricOutlineConfig c;
+    c.convex_passes = convex;
+    c.edge_incidence_deg = incidence_deg;
+    Strays s;
+    for (const auto& d : det->instances) {
+      // The object is the ground-truth label most of the detection covers.
+      const cv::Mat binary = d.mask > 127;
+      std::map<int, int> votes;
+      for (int v = 0; v < binary.rows; ++v)
+        for (int u = 0; u < binary.cols; ++u)
+          if (binary.at<std::uint8_t>(v, u) && labels.at<int>(v, u) > 0) ++votes[labels.at<int>(v, u)];
+      if (votes.empty()) continue;
+      const int object =
+          std::max_element(votes.begin(), votes.end(), [](const auto& a, const auto& b) { return a.second < b.second; })
+              ->first;
+      cv::Mat distance;
+      cv::distanceTransform(labels != object, distance, cv::DIST_L2, cv::DIST_MASK_5);
+      const cv::Mat out = geometricOutline(d.mask, 0.5, vertex, pyr.levels[0].normal, c) > 127;
+      for (int v = 0; v < out.rows; ++v)
+        for (int u = 0; u < out.cols; ++u) {
+          if (!out.at<std::uint8_t>(v, u) || !(distance.at<float>(v, u) > 2.0f)) continue;
+          ++s.off;
+          const float z = vertex.at<cv::Vec3f>(v, u)[2];
+          float closest = std::numeric_limits<float>::infinity();
+          for (int b = std::max(0, v - 5); b <= std::min(out.rows - 1, v + 5); ++b)
+            for (int a = std::max(0, u - 5); a <= std::min(out.cols - 1, u + 5); ++a)
+              if (labels.at<int>(b, a) == object && vertex.at<cv::Vec3f>(b, a)[2] > 0.0f)
+                closest = std::min(closest, std::abs(vertex.at<cv::Vec3f>(b, a)[2] - z));
+          s.behind += closest > 0.05f;
+        }
+    }
+    return s;
+  };
+  const Strays convex = strays(80.0, true), convex_tangent_only = strays(90.0, true);
+  EXPECT_EQ(convex.behind, 0) << convex.off << " pixels more than 2 px off the object";
+  EXPECT_GT(convex_tangent_only.behind, 0) << "without the steep test the scene's silhouettes leak (what this guards)";
+  const Strays plain = strays(80.0, false), plain_tangent_only = strays(90.0, false);
+  EXPECT_EQ(plain.behind, 0);
+  EXPECT_LT(plain.off, plain_tangent_only.off) << "the steep test also keeps the default outline closer to its object";
 }

@@ -11,11 +11,14 @@
 ///     outwards (each step away from the core, so that one gap in the
 ///     boundary lets the outline through only there, not all round) over
 ///     4-neighbours that lie on one continuous surface (sameSurface): no
-///     depth jump between the two, and no crease between the new point and
+///     depth jump between the two (neither off the other's tangent plane,
+///     and the step not steeper along the line of sight than a surface seen
+///     at `edge_incidence_deg`), and no crease between the new point and
 ///     the one `crease_reach_px` pixels behind it (a smoothed crease turns
 ///     a little at each pixel);
-///     convex edges pass inside the mask (a box's edges), beyond it only
-///     with `convex_passes`;
+///     convex edges pass inside the mask (a box's edges), and beyond it
+///     with `convex_passes` (the default: a box's or a book's side face
+///     that the mask missed is reached over its edge);
 ///   - growth may leave the mask by at most `grow_px` pixels (0: it only
 ///     cuts), so a missed rim is reached up to the object's true boundary;
 ///   - mask pixels it does not reach are cut (p = 0) unless they have no
@@ -41,7 +44,11 @@ struct GeometricOutlineConfig {
   int grow_px = 6;               ///< how far beyond the mask the outline may reach (0 = only cut)
   double depth_step = 0.01;      ///< metres off the tangent plane between neighbours at 1 m, times z^2 beyond
   double crease_deg = 35.0;      ///< a larger normal change across a step is a crease
-  bool convex_passes = false;    ///< convex creases pass beyond the mask too (inside it they always do)
+  /// A step running along the line of sight more steeply than a surface seen
+  /// at this incidence (plus the depth_step noise window) is a depth edge,
+  /// whatever the normals say: they are estimated across the edge there.
+  double edge_incidence_deg = 80.0;
+  bool convex_passes = true;     ///< convex creases pass beyond the mask too (inside it they always do)
   /// A step's new normal is compared with the one this many pixels behind
   /// (a smoothed crease turns over several pixels, a little at each).
   int crease_reach_px = 3;
@@ -52,15 +59,34 @@ struct GeometricOutlineConfig {
 /// `depth_step` metres at 1 m, growing with z^2 beyond (depth noise).
 inline float depthWindow(float depth_step, float z) { return depth_step * std::max(1.0f, z * z); }
 
+/// Whether the step between two neighbouring points runs along the line of
+/// sight more than `tan_incidence` times its extent across it, plus `window`
+/// (noise): steeper than any surface seen at that incidence, so a jump to
+/// what lies behind a silhouette. It needs no normals; estimated from
+/// neighbours, they are mixed across such an edge, and the two points on
+/// either side of it can both have one nearly parallel to the jump.
+inline bool steepStep(const cv::Vec3f& x1, const cv::Vec3f& x2, float tan_incidence, float window) {
+  const cv::Vec3f d = x2 - x1;
+  const cv::Vec3f sight = x1 + x2;
+  const float s2 = sight.dot(sight);
+  if (!(s2 > 0.0f)) return false;
+  const float along = std::abs(d.dot(sight)) / std::sqrt(s2);
+  const float across = std::sqrt(std::max(0.0f, d.dot(d) - along * along));
+  return along > tan_incidence * across + window;
+}
+
 /// Whether two valid neighbouring points are on one side of a depth edge:
 /// neither lies further than the window off the other's tangent plane. That
 /// is small along any surface, even one seen at a grazing angle, and large
 /// into what lies behind a silhouette for the point that faces the camera.
+/// With `tan_incidence` finite, the step must also not be steep (steepStep).
 inline bool depthContinuous(const cv::Vec3f& x1, const cv::Vec3f& n1, const cv::Vec3f& x2, const cv::Vec3f& n2,
-                            float depth_step) {
+                            float depth_step, float tan_incidence = std::numeric_limits<float>::infinity()) {
   const cv::Vec3f d = x2 - x1;
   const float off = std::max(std::abs(d.dot(n1)), std::abs(d.dot(n2)));
-  return off < depthWindow(depth_step, 0.5f * (x1[2] + x2[2]));
+  const float window = depthWindow(depth_step, 0.5f * (x1[2] + x2[2]));
+  if (!(off < window)) return false;
+  return !(tan_incidence < std::numeric_limits<float>::infinity() && steepStep(x1, x2, tan_incidence, window));
 }
 
 /// Whether the surface bends by more than `cos_crease` between two valid
@@ -84,9 +110,11 @@ inline bool validPoint(const cv::Vec3f& x, const cv::Vec3f& n) { return x[2] > 0
 /// the surface does not bend by more than `cos_crease` between them (a
 /// convex bend passes when `convex_passes`).
 inline bool sameSurface(const cv::Vec3f& x1, const cv::Vec3f& n1, const cv::Vec3f& x2, const cv::Vec3f& n2,
-                        float depth_step, float cos_crease, bool convex_passes) {
+                        float depth_step, float cos_crease, bool convex_passes,
+                        float tan_incidence = std::numeric_limits<float>::infinity()) {
   if (!validPoint(x1, n1) || !validPoint(x2, n2)) return false;
-  return depthContinuous(x1, n1, x2, n2, depth_step) && !isCrease(x1, n1, x2, n2, cos_crease, convex_passes);
+  return depthContinuous(x1, n1, x2, n2, depth_step, tan_incidence) &&
+         !isCrease(x1, n1, x2, n2, cos_crease, convex_passes);
 }
 
 /// The soft mask (CV_8UC1, round(255 p)) with its outline moved to the
