@@ -28,6 +28,8 @@ run() {  # name sequence [extra args]
   local name=$1 seq=$2; shift 2
   "$bin" run "$seq" --out "$out/$name" --overwrite --threads "${THREADS:-2}" --quiet "$@"
   "$bin" eval ate "$seq/groundtruth.txt" "$out/$name/trajectory.txt" --json "$out/$name/ate.json" > /dev/null
+  # trajectory_final.txt (every pose after the loop closures' deformations) is the one to evaluate.
+  "$bin" eval ate "$seq/groundtruth.txt" "$out/$name/trajectory_final.txt" --json "$out/$name/ate_final.json" > /dev/null
 }
 run synthetic_run "$out/synthetic"  # outputs beside, not inside, the sequence
 run fr1_desk "$data/tum_fr1_desk_9"
@@ -45,7 +47,9 @@ THREADS=1 run 7scenes_1thread "$data/7scenes_redkitchen_0000-0599"
 /usr/bin/python3 - "$out" <<'PY' | tee "$out/table.md"
 import csv, json, statistics, sys
 out = sys.argv[1]
-def ate(name): return json.load(open(f"{out}/{name}/ate.json"))["rmse_m"]
+def ate(name): return json.load(open(f"{out}/{name}/ate_final.json"))["rmse_m"]  # trajectory_final.txt
+def ate_online(name): return json.load(open(f"{out}/{name}/ate.json"))["rmse_m"]  # trajectory.txt
+def both(name): return f"{ate(name)*1000:.2f} mm (online {ate_online(name)*1000:.2f} mm)"
 def rep(name): return json.load(open(f"{out}/{name}/report.json"))
 def times(name):
     rows = list(csv.DictReader(open(f"{out}/{name}/frame_times.csv")))
@@ -54,12 +58,14 @@ o3d_ate = json.load(open(f"{out}/open3d_ate.json"))["rmse_m"]
 o3d_ms = float(open(f"{out}/open3d.txt").read().split("ms/frame")[1].split()[0])
 tf, tot = times("7scenes")
 early, late = statistics.median(tot[50:150]), statistics.median(tot[-100:])
+print("ATE of trajectory_final.txt; in brackets, of trajectory.txt (the online estimate).")
+print()
 print("| measure | value | target |")
 print("|---|---|---|")
-print(f"| ATE synthetic (300 frames, kinect noise) | {ate('synthetic_run')*1000:.2f} mm | <= 10 mm |")
-print(f"| ATE TUM fr1_desk (9 frames) | {ate('fr1_desk')*1000:.2f} mm | <= 10 mm |")
-print(f"| ATE 7-Scenes 600 frames, instamap (ICP + RGB) | {ate('7scenes')*1000:.2f} mm | <= 0.6 x Open3D |")
-print(f"| ATE 7-Scenes 600 frames, instamap (ICP only) | {ate('7scenes_icp')*1000:.2f} mm | |")
+print(f"| ATE synthetic (300 frames, kinect noise) | {both('synthetic_run')} | <= 10 mm |")
+print(f"| ATE TUM fr1_desk (9 frames) | {both('fr1_desk')} | <= 10 mm |")
+print(f"| ATE 7-Scenes 600 frames, instamap (ICP + RGB) | {both('7scenes')} | <= 0.6 x Open3D |")
+print(f"| ATE 7-Scenes 600 frames, instamap (ICP only) | {both('7scenes_icp')} | |")
 print(f"| ATE 7-Scenes 600 frames, Open3D odometry | {o3d_ate*1000:.2f} mm | |")
 print(f"| ATE ratio instamap / Open3D | {ate('7scenes')/o3d_ate:.2f} | <= 0.6 |")
 print(f"| median track + fuse, 7-Scenes, 2 threads | {statistics.median(tf):.1f} ms | <= 33 ms |")
@@ -78,10 +84,10 @@ def p95(v): return sorted(v)[int(0.95 * (len(v) - 1))]
 print()
 print(f"SIMD target dispatched: {r['simd']['target']} (compiled: {r['simd']['compiled']})")
 print()
-print("| 7-Scenes 600 frames | SLAM frame median | p95 | frames 500-599 / 50-150 | vs Open3D | ATE |")
+print("| 7-Scenes 600 frames | SLAM frame median | p95 | frames 500-599 / 50-150 | vs Open3D | ATE final (online) |")
 print("|---|---|---|---|---|---|")
 for name, label in [("7scenes", "SIMD, 2 threads"), ("7scenes_1thread", "SIMD, 1 thread"), ("7scenes_scalar", "scalar reference, 2 threads")]:
     v = slam(name)
     e, l = statistics.median(v[50:150]), statistics.median(v[-100:])
-    print(f"| {label} | {statistics.median(v):.1f} ms | {p95(v):.1f} ms | {l/e:.2f} ({l:.1f} / {e:.1f} ms) | {o3d_ms/statistics.median(v):.2f}x | {ate(name)*1000:.2f} mm |")
+    print(f"| {label} | {statistics.median(v):.1f} ms | {p95(v):.1f} ms | {l/e:.2f} ({l:.1f} / {e:.1f} ms) | {o3d_ms/statistics.median(v):.2f}x | {both(name)} |")
 PY
