@@ -254,7 +254,7 @@ TEST(GeometricOutline, OnTheBuiltInSceneNoOutlineCrossesASilhouette) {
   ASSERT_TRUE(det && det->instances.size() >= 3);
   struct Strays {
     int off = 0;     // outline pixels more than 2 px from the object
-    int behind = 0;  // of them, more than 5 cm deeper than every object pixel within 5 px
+    int behind = 0;  // of them, more than 5 cm in depth from every object pixel within 5 px (across a silhouette)
   };
   auto strays = [&](double incidence_deg, bool convex) {
     GeometricOutlineConfig c;
