@@ -24,8 +24,10 @@ int cmdSynth(const ArgList& argv) {
       .option("--stretches", "KINDS", "hard photometric stretches, comma-separated: exposure,blur,low-texture\n"
               "(about a third of 20-frame blocks; listed in stretches.txt)", &stretches)
       .option("--start-angle", "RAD", "azimuth of the camera orbit at frame 0", &start_angle)
-      .option("--path", "orbit|loop", "orbit: the open hand-held orbit (a full turn takes about 1180 frames);\n"
-              "loop: one full turn in --frames frames that returns exactly to its start pose", &path)
+      .option("--path", "orbit|loop|room", "orbit: the open hand-held orbit (a full turn takes about 1180 frames);\n"
+              "loop: one full turn in --frames frames that returns exactly to its start pose;\n"
+              "room: the same closed turn on a 0.9 m circle round the table, facing out at the walls\n"
+              "(the first views leave the view until the turn returns: drift builds up along it)", &path)
       .option("--calibration-error", "F", "relative error of the focal lengths written into camera.txt (images use\n"
               "the true ones), e.g. 0.01: a miscalibrated camera, so that tracking drifts", &calibration_error)
       .option("--detector", "under|bleed|coarse",
@@ -42,8 +44,13 @@ int cmdSynth(const ArgList& argv) {
   cfg.width = width;
   cfg.height = height;
   cfg.path.start_angle = start_angle;
-  if (path == "loop") cfg.path.loop_period = frames / cfg.fps;
-  else if (path != "orbit") throw UsageError("--path: expected orbit or loop, got '" + path + "'");
+  if (path == "loop" || path == "room") cfg.path.loop_period = frames / cfg.fps;
+  if (path == "room") {
+    cfg.path.face_out = true;
+    cfg.path.radius = 0.9;
+  } else if (path != "orbit" && path != "loop") {
+    throw UsageError("--path: expected orbit, loop or room, got '" + path + "'");
+  }
   if (!(calibration_error >= -0.5 && calibration_error <= 0.5)) throw UsageError("--calibration-error: must be in [-0.5, 0.5]");
   cfg.calibration_error = calibration_error;
   try {

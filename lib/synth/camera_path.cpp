@@ -27,8 +27,13 @@ Pose cameraPose(const CameraPathConfig& c, double t) {
   pos += jp * Eigen::Vector3d(std::sin(w(7.1) * t) + 0.5 * std::sin(w(13.3) * t + 0.4),
                               std::sin(w(8.3) * t + 1.1) + 0.5 * std::sin(w(17.9) * t + 2.0),
                               0.7 * std::sin(w(9.7) * t + 2.3));
-  const Eigen::Vector3d target = c.target + Eigen::Vector3d(0.06 * std::sin(w(0.8) * t), 0.05 * std::sin(w(0.55) * t + 0.7),
-                                                            0.03 * std::sin(w(0.9) * t));
+  const Eigen::Vector3d wobble(0.06 * std::sin(w(0.8) * t), 0.05 * std::sin(w(0.55) * t + 0.7),
+                              0.03 * std::sin(w(0.9) * t));
+  Eigen::Vector3d target = c.target + wobble;
+  if (c.face_out) {
+    const Eigen::Vector3d out(std::cos(a), std::sin(a), 0.0);
+    target = pos + c.look_distance * out - Eigen::Vector3d(0.0, 0.0, c.look_drop) + wobble;
+  }
   Pose T = Pose::Identity();
   const Eigen::Matrix3d shake =
       (Eigen::AngleAxisd(jr * std::sin(w(6.1) * t + 0.3), Eigen::Vector3d::UnitX()) *

@@ -143,3 +143,29 @@ TEST(CameraPath, SmoothOrthonormalAndLooksAtTheTable) {
     prev = p;
   }
 }
+
+TEST(CameraPath, RoomScanFacesOutAndClosesItsLoop) {
+  CameraPathConfig c;
+  c.face_out = true;
+  c.radius = 0.9;
+  c.loop_period = 30.0;  // 900 frames
+  Pose prev = cameraPose(c, 0);
+  double turned = 0.0;
+  for (int i = 1; i <= 900; ++i) {
+    const Pose p = cameraPose(c, i / 30.0);
+    EXPECT_TRUE(isValidPose(p, 1e-9));
+    EXPECT_LT((p.translation() - prev.translation()).norm(), 0.03);
+    EXPECT_LT(Eigen::AngleAxisd(prev.linear().transpose() * p.linear()).angle(), 0.03);
+    // Facing away from the table: the view axis points out of the circle, and down a little.
+    Vector3d out = p.translation() - c.target;
+    out.z() = 0.0;
+    const Vector3d view = p.linear().col(2);
+    EXPECT_GT(view.dot(out.normalized()), std::cos(0.5));
+    EXPECT_LT(view.z(), 0.0);
+    const Vector3d a = prev.linear().col(2), b = view;
+    turned += std::atan2(a.x() * b.y() - a.y() * b.x(), a.x() * b.x() + a.y() * b.y());
+    prev = p;
+  }
+  EXPECT_NEAR(std::abs(turned), 2.0 * M_PI, 0.05);  // one full turn of the view
+  EXPECT_TRUE(cameraPose(c, 30.0).isApprox(cameraPose(c, 0.0), 1e-9));  // back at the start pose
+}

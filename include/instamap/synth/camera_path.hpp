@@ -16,6 +16,14 @@ struct CameraPathConfig {
   /// seconds: one full turn, every slow change and shake rounded to a whole
   /// number of periods, so that the camera returns exactly to its start pose.
   double loop_period = 0.0;
+  /// false: the camera looks at `target` (an orbit round the table). true: it
+  /// looks outwards from its circle, `look_distance` beyond it and
+  /// `look_drop` below its height: a scan of the room's walls and furniture,
+  /// in which what was mapped first leaves the view until the turn comes back
+  /// to it (a loop that frame-to-model tracking can drift along).
+  bool face_out = false;
+  double look_distance = 1.5;  ///< (m), > 0, with face_out
+  double look_drop = 0.45;     ///< (m), with face_out
 };
 
 /// Camera-to-world pose at time t (seconds), TUM camera axes (x right, y down,
