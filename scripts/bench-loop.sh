@@ -10,7 +10,10 @@
 # Sequences: the built-in scene on a closed loop (`synth --path loop`, 900
 # frames, one turn), once with a 2 % focal-length error written into
 # camera.txt (the tracker drifts as with a miscalibrated camera) and once
-# without; the 300-frame demo arc and TUM fr1_desk (no loops: must be no
+# without; the room scan (`synth --path room`, 900 frames: one closed turn
+# round the table facing out at the walls, at three starts and seeds; the
+# early map leaves the view and plain-wall stretches make tracking drift);
+# the 300-frame demo arc and TUM fr1_desk (no loops: must be no
 # worse); the 600 7-Scenes frames (they return to earlier places).
 # Results in build/bench-loop/; table in docs/benchmarks.md.
 #   scripts/bench-loop.sh [DATA_DIR]
@@ -26,6 +29,9 @@ seven="$data/7scenes_redkitchen_0000-0599"
 [ -d "$seven" ] || { echo "bench-loop: no data at $seven" >&2; exit 1; }
 [ -f "$out/loop-drift/groundtruth.txt" ] || "$bin" synth "$out/loop-drift" --path loop --frames 900 --calibration-error 0.02 > /dev/null
 [ -f "$out/loop/groundtruth.txt" ] || "$bin" synth "$out/loop" --path loop --frames 900 > /dev/null
+[ -f "$out/room/groundtruth.txt" ] || "$bin" synth "$out/room" --path room --frames 900 > /dev/null
+[ -f "$out/room-s2/groundtruth.txt" ] || "$bin" synth "$out/room-s2" --path room --frames 900 --seed 2 --start-angle 1.5 > /dev/null
+[ -f "$out/room-a0/groundtruth.txt" ] || "$bin" synth "$out/room-a0" --path room --frames 900 --start-angle 0 > /dev/null
 [ -f "$out/arc/groundtruth.txt" ] || "$bin" synth "$out/arc" --frames 300 > /dev/null
 run() {  # name sequence closed(0|1) on|off
   local dir="$out/runs/$1-$4" flags=()
@@ -41,7 +47,7 @@ loop = [float(x["loop_ms"]) for x in t]
 total = [float(x["total_ms"]) for x in t]
 lc = r["loop_closure"]
 res = {"run": name, "ate_online_mm": round(1000 * r["ate"]["rmse"], 2), "ate_final_mm": round(1000 * r["ate_final"]["rmse"], 2),
-       "surfels": r["surfels"]["total"], "attempts": lc["attempts"], "accepted": lc["accepted"],
+       "surfels": r["surfels"]["total"], "frames_lost": r["frames_lost"], "attempts": lc["attempts"], "accepted": lc["accepted"],
        "mean_ms": round(float(np.mean(total)), 1), "loop_mean_ms": round(float(np.mean(loop)), 2),
        "loop_max_ms": round(max(loop), 1)}
 if closed:
@@ -71,6 +77,7 @@ PY
 {
 for m in on off; do run loop-drift "$out/loop-drift" 1 $m; done
 for m in on off; do run loop "$out/loop" 1 $m; done
+for r in room room-s2 room-a0; do for m in on off; do run $r "$out/$r" 1 $m; done; done
 for m in on off; do run arc "$out/arc" 0 $m; done
 for m in on off; do run fr1_desk "$data/tum_fr1_desk_9" 0 $m; done
 for m in on off; do run 7scenes "$seven" 0 $m; done
