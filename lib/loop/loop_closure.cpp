@@ -224,6 +224,16 @@ std::optional<LoopAttempt> LoopCloser::close(map::SurfelMap& map, const tracking
     }
   }
   a.constraints = static_cast<int>(cons.size());
+  if (config_.defer_apply) {
+    // The registration passed; the graph is optimised (and checked) at the
+    // end of the next frame, and the report's entry completed then.
+    a.accepted = true;
+    pending_.emplace(std::move(graph), in.now);
+    pending_->stage = -1;
+    pending_->constraints = std::move(cons);
+    pending_->solve_deferred = true;
+    return done();
+  }
   const DeformationSolve s = graph.optimise(cons);
   const auto t_apply = Clock::now();
   a.solve_ms = std::chrono::duration<double, std::milli>(t_apply - t_graph).count();
@@ -238,17 +248,15 @@ std::optional<LoopAttempt> LoopCloser::close(map::SurfelMap& map, const tracking
     return done();
   }
 
-  // Accepted: the deformation now or over the next two frames.
+  // Accepted (defer_apply false): the deformation now.
   a.accepted = true;
   pending_.emplace(std::move(graph), in.now);
-  if (!config_.defer_apply) {
-    const std::optional<LoopApplied> x = applyPending(map, in.now, in.relocaliser, pose, trajectory);
-    a.applied_at = x->applied_at;
-    a.apply_ms = x->ms;
-    a.surfels_deformed = x->surfels_deformed;
-    a.surfels_merged = x->surfels_merged;
-    a.surfels_reactivated = x->surfels_reactivated;
-  }
+  const std::optional<LoopApplied> x = applyPending(map, in.now, in.relocaliser, pose, trajectory);
+  a.applied_at = x->applied_at;
+  a.apply_ms = x->ms;
+  a.surfels_deformed = x->surfels_deformed;
+  a.surfels_merged = x->surfels_merged;
+  a.surfels_reactivated = x->surfels_reactivated;
   return done();
 }
 
@@ -257,17 +265,45 @@ std::optional<LoopApplied> LoopCloser::applyPending(map::SurfelMap& map, int now
   if (!pending_) return std::nullopt;
   const auto t_apply = Clock::now();
   Pending& P = *pending_;
+  if (P.stage == -1) {
+    // The deferred optimisation, and the check that can still refuse the closure.
+    const DeformationSolve s = P.graph.optimise(P.constraints);
+    P.constraints = {};
+    P.error_before = s.mean_error_before;
+    P.error_after = s.mean_error_after;
+    P.solve_ms = std::chrono::duration<double, std::milli>(Clock::now() - t_apply).count();
+    std::string problem;
+    if (!s.solved) {
+      problem = "the deformation graph did not converge";
+    } else if (s.mean_error_after > config_.max_mean_error_after) {
+      problem = "constraints stay " + detail::shortNumber(s.mean_error_after) + " m apart after optimisation";
+    }
+    if (!problem.empty()) {
+      LoopApplied r;
+      r.frame = P.frame;
+      r.solve_deferred = true;
+      r.rejected = problem;
+      r.error_before = P.error_before;
+      r.error_after = P.error_after;
+      r.solve_ms = P.solve_ms;
+      pending_.reset();
+      return r;
+    }
+    P.stage = 0;
+    return std::nullopt;  // the deformation from the end of the next frame on
+  }
   const DeformationGraph& graph = P.graph;
   const std::vector<std::uint8_t> moved = movedNodes(graph);
   std::vector<int> moved_before(moved.size() + 1, 0);  // prefix counts: a window without moved nodes is skipped
   for (std::size_t j = 0; j < moved.size(); ++j) moved_before[j + 1] = moved_before[j] + moved[j];
-  // Deforms the surfels `which` selects whose nodes moved; returns how many.
-  auto deformWhere = [&](auto which) {
-    const auto S = static_cast<std::int64_t>(map.slots());
+  // Deforms the surfels of slots [from, to) that `which` selects and whose
+  // nodes moved; returns how many.
+  auto deformWhere = [&](std::size_t from, std::size_t to, auto which) {
+    const auto S0 = static_cast<std::int64_t>(from), S = static_cast<std::int64_t>(std::min(to, map.slots()));
     std::vector<std::uint8_t> changed(map.slots(), 0);
     std::size_t deformed = 0;
 #pragma omp parallel for schedule(static, 4096) reduction(+ : deformed)
-    for (std::int64_t si = 0; si < S; ++si) {
+    for (std::int64_t si = S0; si < S; ++si) {
       const auto i = static_cast<std::size_t>(si);
       if (!map.alive[i] || !which(i)) continue;
       const auto [lo, hi] = graph.window(map.last_update[i]);
@@ -280,7 +316,7 @@ std::optional<LoopApplied> LoopCloser::applyPending(map::SurfelMap& map, int now
       changed[i] = map.leftItsCell(i);
       ++deformed;
     }
-    for (std::size_t i = 0; i < changed.size(); ++i)
+    for (std::size_t i = from; i < changed.size(); ++i)
       if (changed[i]) map.moved(i);
     return deformed;
   };
@@ -290,7 +326,7 @@ std::optional<LoopApplied> LoopCloser::applyPending(map::SurfelMap& map, int now
     // and fused into), every pose, the keyframes.
     P.first_pass.assign(map.slots(), 0);
     for (std::size_t i = 0; i < map.slots(); ++i) P.first_pass[i] = map.alive[i] && map.isActive(i, now);
-    P.deformed += deformWhere([&](std::size_t i) { return P.first_pass[i] != 0; });
+    P.deformed += deformWhere(0, map.slots(), [&](std::size_t i) { return P.first_pass[i] != 0; });
     for (std::size_t f = 0; f < trajectory.size(); ++f) {
       trajectory[f] = graph.deformPose(trajectory[f], graph.bind(trajectory[f].translation(), static_cast<std::int32_t>(f)));
     }
@@ -304,18 +340,33 @@ std::optional<LoopApplied> LoopCloser::applyPending(map::SurfelMap& map, int now
     P.ms += elapsed();
     if (config_.defer_apply) return std::nullopt;  // the rest at the end of the next frame
   }
-  // Second pass: the inactive surfels of the first pass. Surfels added or
-  // updated since were added or updated in the deformed map (their last
-  // update is after the first pass's active window began), and are left alone.
+  // Second pass: the inactive surfels of the first pass, deferred in parts
+  // of apply_chunk_slots slots per frame. Surfels added or updated since
+  // were added or updated in the deformed map (their last update is after
+  // the first pass's active window began), and are left alone; the parts
+  // still to come are inactive, so that tracking and fusion do not use them.
   const int active_since = P.first_pass_time - map.config().active_window;
   const std::size_t first_slots = P.first_pass.size();
-  P.deformed += deformWhere([&](std::size_t i) {
-    return i < first_slots && !P.first_pass[i] && map.last_update[i] < active_since;
+  const std::size_t chunk = config_.defer_apply && config_.apply_chunk_slots > 0
+                                ? static_cast<std::size_t>(config_.apply_chunk_slots)
+                                : first_slots;
+  const std::size_t to = std::min(first_slots, P.next_slot + chunk);
+  P.deformed += deformWhere(P.next_slot, to, [&](std::size_t i) {
+    return !P.first_pass[i] && map.last_update[i] < active_since;
   });
+  P.next_slot = to;
+  if (P.next_slot < first_slots) {
+    P.ms += elapsed();
+    return std::nullopt;  // the next part at the end of the next frame
+  }
   LoopApplied a;
   a.frame = P.frame;
   a.applied_at = now;
   a.surfels_deformed = P.deformed;
+  a.solve_deferred = P.solve_deferred;
+  a.error_before = P.error_before;
+  a.error_after = P.error_after;
+  a.solve_ms = P.solve_ms;
 
   // The revisited place: active surfels that now coincide with inactive ones
   // merge into them, and the inactive surfaces seen are active again.

@@ -229,8 +229,12 @@ void visitAll(Visitor& v, MapperConfig& c) {
   v.field("merge_distance", lc.merge_distance, "after a closure, an inactive surfel absorbs an active one closer than this times its radius", {0, 10});
   v.field("merge_normal_deg", lc.merge_normal_deg, "... whose normal is within this angle (degrees)", {0, 180});
   v.field("defer_apply", lc.defer_apply,
-          "spread an accepted closure over three frames: registration and optimisation, then the active surfels and "
-          "the poses, then the inactive surfels and the merging; false: all in the frame of the attempt");
+          "spread an accepted closure over the following frames: registration, then the optimisation and its check, then "
+          "the active surfels and the poses, then the inactive surfels (apply_chunk_slots per frame) and the merging; "
+          "false: all in the frame of the attempt");
+  v.field("apply_chunk_slots", lc.apply_chunk_slots,
+          "with defer_apply: map slots the second pass deforms per frame, continuing in the following frames, the merging "
+          "with the last part (0: the whole second pass in one frame)", {0, 1e9});
   v.field("graph_surfels_per_node", lc.graph.surfels_per_node, "deformation graph: one node per this many surfels", {1, 1e7});
   v.field("graph_max_nodes", lc.graph.max_nodes, "deformation graph: most nodes", {2, 100000});
   v.field("graph_neighbours", lc.graph.neighbours, "deformation graph: k, the nodes moving a point and each node's neighbours", {1, 8});

@@ -21,6 +21,16 @@ long peakRssBytes() {
 void RunReport::addLoopApplied(const loop::LoopApplied& x) {
   for (auto it = loop_attempts_.rbegin(); it != loop_attempts_.rend(); ++it) {
     if (it->frame == x.frame && it->accepted) {
+      if (x.solve_deferred) {
+        it->error_before = x.error_before;
+        it->error_after = x.error_after;
+        it->solve_ms = x.solve_ms;
+      }
+      if (!x.rejected.empty()) {  // refused by the deferred optimisation's check
+        it->accepted = false;
+        it->reason = x.rejected;
+        return;
+      }
       it->applied_at = x.applied_at;
       it->apply_ms = x.ms;
       it->surfels_deformed = x.surfels_deformed;

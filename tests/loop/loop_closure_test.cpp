@@ -186,9 +186,12 @@ TrackingHistory typicalHistory() {
 
 TEST(LoopClosure, ALocalLoopMovesTheDriftedSurfacesOntoTheOldOnesAndMergesThem) {
   // Deferred (the default: the deformation at the end of the next frame,
-  // here at the same pose) and at once: the same outcome.
-  for (const bool defer : {true, false}) {
-    SCOPED_TRACE(defer ? "deferred" : "at once");
+  // here at the same pose), deferred with the second pass in three parts, and
+  // at once: the same outcome.
+  std::vector<Eigen::Vector3f> deferred_positions;
+  for (const int variant : {0, 1, 2}) {
+    const bool defer = variant < 2, parts = variant == 1;
+    SCOPED_TRACE(variant == 0 ? "deferred" : variant == 1 ? "deferred, second pass in parts" : "at once");
     Revisit r;
     const map::SplatRenderer renderer({}, r.K, Revisit::W, Revisit::H);
     const tracking::JointTracker tracker;
@@ -197,6 +200,7 @@ TEST(LoopClosure, ALocalLoopMovesTheDriftedSurfacesOntoTheOldOnesAndMergesThem) 
     LoopClosureConfig config;
     config.graph.surfels_per_node = 500;
     config.defer_apply = defer;
+    if (parts) config.apply_chunk_slots = static_cast<int>(r.m.slots() / 3 + 1);
     LoopCloser closer(config, renderer);
     const TrackingHistory recent = typicalHistory();
     LoopCloser::FrameInput in;
@@ -213,8 +217,8 @@ TEST(LoopClosure, ALocalLoopMovesTheDriftedSurfacesOntoTheOldOnesAndMergesThem) 
     ASSERT_TRUE(a->accepted) << a->reason << " (constraint error " << a->error_before << " -> " << a->error_after << " m, "
                              << a->constraints << " constraints, " << a->nodes << " nodes)";
     EXPECT_GT(a->correction_m, 0.02);
-    EXPECT_LT(a->error_after, 0.002);  // the constraints are met
     std::size_t merged = a->surfels_merged;
+    double error_after = a->error_after;
     if (defer) {
       // Nothing moved yet; no new attempt while one is pending.
       EXPECT_TRUE(closer.pending());
@@ -222,6 +226,12 @@ TEST(LoopClosure, ALocalLoopMovesTheDriftedSurfacesOntoTheOldOnesAndMergesThem) 
       EXPECT_EQ(r.m.size(), before);
       EXPECT_EQ(pose.matrix(), (r.drift * r.truth).matrix());
       EXPECT_FALSE(closer.attempt(r.m, tracker, tracker, in, pose, trajectory).has_value());
+      // The optimisation, at the end of the next frame: still nothing moves.
+      const std::vector<Eigen::Vector3f> positions_at_attempt = r.m.position;
+      EXPECT_FALSE(closer.applyPending(r.m, Revisit::now, nullptr, pose, trajectory).has_value());
+      EXPECT_TRUE(closer.pending());
+      EXPECT_EQ(r.m.position, positions_at_attempt);
+      EXPECT_EQ(pose.matrix(), (r.drift * r.truth).matrix());
       // First pass: the active (drifted) copy and the poses move, the
       // inactive copy waits for the second, and nothing merges yet.
       const std::vector<Eigen::Vector3f> positions_before = r.m.position;
@@ -233,14 +243,28 @@ TEST(LoopClosure, ALocalLoopMovesTheDriftedSurfacesOntoTheOldOnesAndMergesThem) 
       for (std::size_t i = r.per_copy; i < r.m.slots(); ++i) drifted_moved += (r.m.position[i] - positions_before[i]).norm();
       EXPECT_GT(drifted_moved / static_cast<double>(r.m.slots() - r.per_copy), 0.01);
       for (std::size_t i = 0; i < r.per_copy; ++i) ASSERT_EQ(r.m.position[i], positions_before[i]) << i;  // inactive: not yet
-      const auto x = closer.applyPending(r.m, Revisit::now, nullptr, pose, trajectory);
+      std::optional<LoopApplied> x;
+      int calls = 0;
+      while (!x && calls < 10) {
+        x = closer.applyPending(r.m, Revisit::now, nullptr, pose, trajectory);
+        ++calls;
+        if (!x) {
+          EXPECT_EQ(r.m.size(), before);  // nothing merges before the last part
+        }
+      }
       ASSERT_TRUE(x.has_value());
+      EXPECT_EQ(calls, parts ? 3 : 1);
+      EXPECT_TRUE(x->solve_deferred);
+      EXPECT_TRUE(x->rejected.empty());
+      EXPECT_GT(x->error_before, 0.01);
+      error_after = x->error_after;
       EXPECT_EQ(x->frame, Revisit::now);
       EXPECT_GT(x->surfels_deformed, r.per_copy / 4);
       merged = x->surfels_merged;
     } else {
       EXPECT_EQ(a->applied_at, Revisit::now);
     }
+    EXPECT_LT(error_after, 0.002);  // the constraints are met
     EXPECT_FALSE(closer.pending());
     EXPECT_FALSE(closer.applyPending(r.m, Revisit::now, nullptr, pose, trajectory).has_value());
     // The camera is back where it is.
@@ -256,7 +280,45 @@ TEST(LoopClosure, ALocalLoopMovesTheDriftedSurfacesOntoTheOldOnesAndMergesThem) 
     std::size_t active_old = 0;
     for (std::size_t i = 0; i < r.per_copy; ++i) active_old += r.m.alive[i] && r.m.isActive(i, Revisit::now);
     EXPECT_GT(active_old, r.per_copy / 4);
+    // The second pass in parts gives the map of the one-part pass, bit for bit.
+    if (variant == 0) deferred_positions = r.m.position;
+    if (variant == 1) {
+      EXPECT_EQ(r.m.position, deferred_positions);
+    }
   }
+}
+
+TEST(LoopClosure, TheDeferredOptimisationCanStillRefuseAClosure) {
+  // The registration passes; the graph cannot meet its constraints within
+  // the (here impossible) bound, so the closure is refused at the end of the
+  // next frame and nothing moves.
+  Revisit r;
+  const map::SplatRenderer renderer({}, r.K, Revisit::W, Revisit::H);
+  const tracking::JointTracker tracker;
+  LoopClosureConfig config;
+  config.graph.surfels_per_node = 500;
+  config.max_mean_error_after = 1e-12;
+  LoopCloser closer(config, renderer);
+  const TrackingHistory recent = typicalHistory();
+  LoopCloser::FrameInput in;
+  in.frame = &r.live;
+  in.now = Revisit::now;
+  in.recent = &recent;
+  Pose pose = r.drift * r.truth;
+  std::vector<Pose> trajectory(Revisit::now, r.truth);
+  const auto a = closer.attempt(r.m, tracker, tracker, in, pose, trajectory);
+  ASSERT_TRUE(a.has_value());
+  ASSERT_TRUE(a->accepted) << a->reason;  // the registration passed
+  const std::vector<Eigen::Vector3f> positions = r.m.position;
+  const auto x = closer.applyPending(r.m, Revisit::now, nullptr, pose, trajectory);
+  ASSERT_TRUE(x.has_value());
+  EXPECT_TRUE(x->solve_deferred);
+  EXPECT_NE(x->rejected.find("apart after optimisation"), std::string::npos) << x->rejected;
+  EXPECT_EQ(x->applied_at, -1);
+  EXPECT_GT(x->error_before, 0.01);
+  EXPECT_FALSE(closer.pending());
+  EXPECT_EQ(r.m.position, positions);
+  EXPECT_EQ(pose.matrix(), (r.drift * r.truth).matrix());
 }
 
 TEST(LoopClosure, NoLoopWhenTheOldSurfacesAgreeWithTheTrackedPose) {

@@ -60,13 +60,19 @@ struct LoopClosureConfig {
   double max_mean_error_after = 0.01;  ///< metres: a closure whose constraints stay farther apart on average is rejected, (0, 1]
   double merge_distance = 1.0;         ///< a reactivated surfel absorbs an active one closer than this times its radius, [0, 10]
   double merge_normal_deg = 30.0;      ///< ... whose normal is within this angle, [0, 180]
-  /// Apply an accepted closure's deformation over the next two frames
+  /// Spread an accepted registration over the next frames
   /// (LoopCloser::applyPending; Mapper::flush after the last frame): the
-  /// active surfels and every pose at the end of the first, the inactive
-  /// surfels and the merging at the end of the second; so that registration
-  /// and optimisation, and each half of the deformation, fall in different
-  /// frames. false: all in the frame of the attempt
+  /// graph's optimisation (and its check, which can still refuse the
+  /// closure) at the end of the first, the active surfels and every pose at
+  /// the end of the second, the inactive surfels (apply_chunk_slots) and the
+  /// merging at the end of the third and later ones; so that registration,
+  /// optimisation and each part of the deformation fall in different frames.
+  /// false: all in the frame of the attempt
   bool defer_apply = true;
+  /// With defer_apply: the second pass deforms at most this many map slots
+  /// per frame, continuing at the end of the following frames; the merging
+  /// comes with its last part (0: the whole second pass in one frame), [0, 1e9]
+  int apply_chunk_slots = 1000000;
   DeformationGraphConfig graph;
 };
 
@@ -84,7 +90,7 @@ struct LoopAttempt {
   int constraints = 0, nodes = 0;
   double error_before = 0.0, error_after = 0.0;     ///< mean constraint distance (metres)
   std::size_t surfels_deformed = 0, surfels_merged = 0, surfels_reactivated = 0;
-  double ms = 0.0;             ///< in the attempt's frame: render + track, graph + optimisation (+ the deformation when not deferred)
+  double ms = 0.0;             ///< in the attempt's frame: render + track, graph (+ its optimisation and the deformation when not deferred)
   double register_ms = 0.0, solve_ms = 0.0, apply_ms = 0.0;  ///< render + track, graph + optimisation, deformation + merging
   int applied_at = -1;        ///< the frame at whose end the deformation was applied (-1: not accepted, or not yet)
 };
@@ -92,9 +98,14 @@ struct LoopAttempt {
 /// An accepted closure's deformation, applied (LoopCloser::applyPending).
 struct LoopApplied {
   int frame = -1;       ///< the attempt's frame
-  int applied_at = -1;  ///< the frame at whose end it was applied
+  int applied_at = -1;  ///< the frame at whose end it was applied (-1: refused by its deferred solve)
   std::size_t surfels_deformed = 0, surfels_merged = 0, surfels_reactivated = 0;
-  double ms = 0.0;
+  double ms = 0.0;      ///< the deformation and merging, over all their frames
+  /// With defer_apply the graph is solved at the end of the frame after the
+  /// attempt: its figures, and why it refused the closure ("" = it did not).
+  bool solve_deferred = false;
+  std::string rejected;
+  double error_before = 0.0, error_after = 0.0, solve_ms = 0.0;
 };
 
 /// Why a loop registration is refused ("" = accepted): the tracker's own
@@ -166,9 +177,13 @@ private:
     // A constructor of its own: clang cannot default-construct a nested
     // class with member initialisers inside std::optional of the enclosing one.
     Pending(DeformationGraph g, int attempt_frame) : graph(std::move(g)), frame(attempt_frame) {}
-    DeformationGraph graph;  // optimised
+    DeformationGraph graph;  // optimised once stage >= 0
     int frame = 0;           // the attempt's
-    int stage = 0;           // 0: nothing applied yet, 1: the first pass done
+    int stage = 0;           // -1: to optimise, 0: nothing applied yet, 1: the first pass done
+    std::vector<DeformationConstraint> constraints;  // stage -1
+    bool solve_deferred = false;
+    double error_before = 0.0, error_after = 0.0, solve_ms = 0.0;
+    std::size_t next_slot = 0;  // the second pass: slots below this are done
     std::vector<std::uint8_t> first_pass;  // per slot: deformed (or considered) in the first pass
     int first_pass_time = 0;
     std::size_t deformed = 0;
