@@ -188,13 +188,13 @@ BENCHMARK(BM_LabelIslands)->Unit(benchmark::kMillisecond);
 struct LoopGraph {
   loop::DeformationGraph g;
   std::vector<loop::DeformationConstraint> cons;
-  LoopGraph() {
+  explicit LoopGraph(int nodes = 300) {
     std::vector<Eigen::Vector3d> p;
     std::vector<std::int32_t> t;
-    for (int i = 0; i < 300; ++i) {
-      const double a = 2.0 * M_PI * i / 300.0;
+    for (int i = 0; i < nodes; ++i) {
+      const double a = 2.0 * M_PI * i / nodes;
       p.emplace_back(2.0 * std::cos(a) + 0.3 * std::sin(7.0 * a), 2.0 * std::sin(a), 0.5 * std::sin(3.0 * a));
-      t.push_back(2 * i);
+      t.push_back(600 * i / nodes);
     }
     g.build(p, t);
     for (int i = 0; i < 1400; ++i) {
@@ -211,11 +211,11 @@ struct LoopGraph {
 
 static void BM_DeformationGraphSolve(benchmark::State& state) {
   for (auto _ : state) {
-    LoopGraph l;
+    LoopGraph l(static_cast<int>(state.range(0)));
     benchmark::DoNotOptimize(l.g.optimise(l.cons));
   }
 }
-BENCHMARK(BM_DeformationGraphSolve)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_DeformationGraphSolve)->Arg(300)->Arg(600)->Unit(benchmark::kMillisecond);
 
 static void BM_DeformationGraphApply(benchmark::State& state) {
   LoopGraph l;
