@@ -9,6 +9,7 @@
 #include "instamap/io/sequence.hpp"
 #include "instamap/io/trajectory_io.hpp"
 #include "instamap/pipeline/mapper.hpp"
+#include "instamap/pipeline/run_report.hpp"
 #include "instamap/semantics/instance_export.hpp"
 #include "instamap/semantics/segmenter.hpp"
 #include "support/test_support.hpp"
@@ -206,4 +207,56 @@ TEST(Mapper, FlushDropsLabelIslandsBeforeTheOutputsAreRead) {
   for (std::size_t i = 0; i < mapper.map().slots(); ++i)
     kept += mapper.map().alive[i] && mapper.map().isStable(i) && mapper.map().objectInstance(i) == largest->first;
   EXPECT_GT(kept, static_cast<std::size_t>(largest->second) * 9 / 10);  // the object itself keeps its labels
+}
+
+TEST(RunReport, ALoopClosureRefusedByItsDeferredOptimisationIsReportedAsRefused) {
+  // Two accepted registrations: the first is completed by its deformation,
+  // the second refused by the optimisation a frame later.
+  pipeline::Mapper mapper(pipeline::MapperConfig{}, CameraModel{}, 64, 48,
+                          std::make_unique<tracking::ConstantRgbWeight>(0.01));
+  pipeline::RunReport report;
+  for (const int frame : {10, 20}) {
+    pipeline::FrameResult r;
+    r.index = frame;
+    loop::LoopAttempt a;
+    a.frame = frame;
+    a.accepted = true;
+    a.constraints = 100;
+    a.nodes = 20;
+    r.loop_closure = a;
+    report.add(r);
+  }
+  loop::LoopApplied done;
+  done.frame = 10;
+  done.applied_at = 13;
+  done.solve_deferred = true;
+  done.error_before = 0.03;
+  done.error_after = 4e-6;
+  done.solve_ms = 50.0;
+  done.surfels_deformed = 1234;
+  report.addLoopApplied(done);
+  loop::LoopApplied refused;
+  refused.frame = 20;
+  refused.solve_deferred = true;
+  refused.rejected = "constraints stay 0.02 m apart after optimisation";
+  refused.error_before = 0.04;
+  refused.error_after = 0.02;
+  refused.solve_ms = 60.0;
+  report.addLoopApplied(refused);
+  const json::Value j = report.toJson(mapper, false);
+  const json::Value& lc = j.at("loop_closure");
+  EXPECT_EQ(lc.numberAt("attempts"), 2.0);
+  EXPECT_EQ(lc.numberAt("accepted"), 1.0);
+  const json::Array& list = lc.arrayAt("list");
+  ASSERT_EQ(list.size(), 2u);
+  EXPECT_TRUE(list[0].at("accepted").asBool());
+  EXPECT_EQ(list[0].numberAt("applied_at_frame"), 13.0);
+  EXPECT_EQ(list[0].numberAt("error_after_m"), 4e-6);
+  EXPECT_EQ(list[0].numberAt("solve_ms"), 50.0);
+  EXPECT_EQ(list[0].numberAt("surfels_deformed"), 1234.0);
+  EXPECT_FALSE(list[1].at("accepted").asBool());
+  EXPECT_EQ(list[1].stringAt("reason"), refused.rejected);
+  EXPECT_EQ(list[1].numberAt("error_before_m"), 0.04);
+  EXPECT_EQ(list[1].numberAt("error_after_m"), 0.02);
+  EXPECT_EQ(list[1].find("applied_at_frame"), nullptr);
 }
