@@ -224,34 +224,25 @@ std::optional<LoopAttempt> LoopCloser::close(map::SurfelMap& map, const tracking
     }
   }
   a.constraints = static_cast<int>(cons.size());
-  if (config_.defer_apply) {
-    // The registration passed; the graph is optimised (and checked) at the
-    // end of the next frame, and the report's entry completed then.
-    a.accepted = true;
-    pending_.emplace(std::move(graph), in.now);
-    pending_->stage = -1;
-    pending_->constraints = std::move(cons);
-    pending_->solve_deferred = true;
-    return done();
-  }
-  const DeformationSolve s = graph.optimise(cons);
-  const auto t_apply = Clock::now();
-  a.solve_ms = std::chrono::duration<double, std::milli>(t_apply - t_graph).count();
-  a.error_before = s.mean_error_before;
-  a.error_after = s.mean_error_after;
-  if (!s.solved) {
-    a.reason = "the deformation graph did not converge";
-    return done();
-  }
-  if (s.mean_error_after > config_.max_mean_error_after) {
-    a.reason = "constraints stay " + detail::shortNumber(s.mean_error_after) + " m apart after optimisation";
-    return done();
-  }
-
-  // Accepted (defer_apply false): the deformation now.
+  // The registration passed. The graph is optimised and checked by
+  // applyPending: at the end of the next frame (defer_apply, the report's
+  // entry completed then), or now, followed by the deformation.
   a.accepted = true;
   pending_.emplace(std::move(graph), in.now);
+  pending_->stage = -1;
+  pending_->constraints = std::move(cons);
+  pending_->solve_deferred = config_.defer_apply;
+  if (config_.defer_apply) return done();
+  const double build_ms = std::chrono::duration<double, std::milli>(Clock::now() - t_graph).count();
   const std::optional<LoopApplied> x = applyPending(map, in.now, in.relocaliser, pose, trajectory);
+  a.solve_ms = build_ms + x->solve_ms;
+  a.error_before = x->error_before;
+  a.error_after = x->error_after;
+  if (!x->rejected.empty()) {
+    a.accepted = false;
+    a.reason = x->rejected;
+    return done();
+  }
   a.applied_at = x->applied_at;
   a.apply_ms = x->ms;
   a.surfels_deformed = x->surfels_deformed;
@@ -263,7 +254,7 @@ std::optional<LoopAttempt> LoopCloser::close(map::SurfelMap& map, const tracking
 std::optional<LoopApplied> LoopCloser::applyPending(map::SurfelMap& map, int now, Relocaliser* relocaliser, Pose& pose,
                                                     std::vector<Pose>& trajectory) {
   if (!pending_) return std::nullopt;
-  const auto t_apply = Clock::now();
+  auto t_apply = Clock::now();
   Pending& P = *pending_;
   if (P.stage == -1) {
     // The deferred optimisation, and the check that can still refuse the closure.
@@ -281,7 +272,7 @@ std::optional<LoopApplied> LoopCloser::applyPending(map::SurfelMap& map, int now
     if (!problem.empty()) {
       LoopApplied r;
       r.frame = P.frame;
-      r.solve_deferred = true;
+      r.solve_deferred = P.solve_deferred;
       r.rejected = problem;
       r.error_before = P.error_before;
       r.error_after = P.error_after;
@@ -290,7 +281,8 @@ std::optional<LoopApplied> LoopCloser::applyPending(map::SurfelMap& map, int now
       return r;
     }
     P.stage = 0;
-    return std::nullopt;  // the deformation from the end of the next frame on
+    if (config_.defer_apply) return std::nullopt;  // the deformation from the end of the next frame on
+    t_apply = Clock::now();  // the deformation's time, apart from the optimisation's
   }
   const DeformationGraph& graph = P.graph;
   const std::vector<std::uint8_t> moved = movedNodes(graph);
@@ -316,7 +308,7 @@ std::optional<LoopApplied> LoopCloser::applyPending(map::SurfelMap& map, int now
       changed[i] = map.leftItsCell(i);
       ++deformed;
     }
-    for (std::size_t i = from; i < changed.size(); ++i)
+    for (auto i = static_cast<std::size_t>(S0); i < static_cast<std::size_t>(S); ++i)
       if (changed[i]) map.moved(i);
     return deformed;
   };

@@ -184,6 +184,31 @@ TrackingHistory typicalHistory() {
   return recent;
 }
 
+/// A loop attempt at the revisited place: the renderer, tracker, recent
+/// history and frame input, the camera at the drifted pose.
+struct RevisitAttempt {
+  Revisit r;
+  const map::SplatRenderer renderer{{}, r.K, Revisit::W, Revisit::H};
+  const tracking::JointTracker tracker;
+  const TrackingHistory recent = typicalHistory();
+  LoopCloser::FrameInput in;
+  Pose pose = r.drift * r.truth;
+  RevisitAttempt() {
+    in.frame = &r.live;
+    in.now = Revisit::now;
+    in.recent = &recent;
+  }
+  RevisitAttempt(const RevisitAttempt&) = delete;
+  RevisitAttempt& operator=(const RevisitAttempt&) = delete;
+  /// A node per 500 surfels: this small map (one view, twice) then gets about
+  /// 150 nodes, so that the 16 nearest in time to a surfel are of its own copy.
+  static LoopClosureConfig config() {
+    LoopClosureConfig c;
+    c.graph.surfels_per_node = 500;
+    return c;
+  }
+};
+
 TEST(LoopClosure, ALocalLoopMovesTheDriftedSurfacesOntoTheOldOnesAndMergesThem) {
   // Deferred (the default: the deformation at the end of the next frame,
   // here at the same pose), deferred with the second pass in three parts, and
@@ -192,22 +217,15 @@ TEST(LoopClosure, ALocalLoopMovesTheDriftedSurfacesOntoTheOldOnesAndMergesThem) 
   for (const int variant : {0, 1, 2}) {
     const bool defer = variant < 2, parts = variant == 1;
     SCOPED_TRACE(variant == 0 ? "deferred" : variant == 1 ? "deferred, second pass in parts" : "at once");
-    Revisit r;
-    const map::SplatRenderer renderer({}, r.K, Revisit::W, Revisit::H);
-    const tracking::JointTracker tracker;
-    // A node per 500 surfels: this small map (one view, twice) then gets about
-    // 150 nodes, so that the 16 nearest in time to a surfel are of its own copy.
-    LoopClosureConfig config;
-    config.graph.surfels_per_node = 500;
+    RevisitAttempt t;
+    Revisit& r = t.r;
+    const tracking::JointTracker& tracker = t.tracker;
+    LoopCloser::FrameInput& in = t.in;
+    Pose& pose = t.pose;
+    LoopClosureConfig config = RevisitAttempt::config();
     config.defer_apply = defer;
     if (parts) config.apply_chunk_slots = static_cast<int>(r.m.slots() / 3 + 1);
-    LoopCloser closer(config, renderer);
-    const TrackingHistory recent = typicalHistory();
-    LoopCloser::FrameInput in;
-    in.frame = &r.live;
-    in.now = Revisit::now;
-    in.recent = &recent;
-    Pose pose = r.drift * r.truth;
+    LoopCloser closer(config, t.renderer);
     // Poses of frame 0 (bound to the old surfaces) and of the last frame (bound to the drifted ones).
     std::vector<Pose> trajectory(Revisit::now, r.truth);
     trajectory.back() = r.drift * r.truth;
@@ -292,21 +310,14 @@ TEST(LoopClosure, TheDeferredOptimisationCanStillRefuseAClosure) {
   // The registration passes; the graph cannot meet its constraints within
   // the (here impossible) bound, so the closure is refused at the end of the
   // next frame and nothing moves.
-  Revisit r;
-  const map::SplatRenderer renderer({}, r.K, Revisit::W, Revisit::H);
-  const tracking::JointTracker tracker;
-  LoopClosureConfig config;
-  config.graph.surfels_per_node = 500;
+  RevisitAttempt t;
+  Revisit& r = t.r;
+  Pose& pose = t.pose;
+  LoopClosureConfig config = RevisitAttempt::config();
   config.max_mean_error_after = 1e-12;
-  LoopCloser closer(config, renderer);
-  const TrackingHistory recent = typicalHistory();
-  LoopCloser::FrameInput in;
-  in.frame = &r.live;
-  in.now = Revisit::now;
-  in.recent = &recent;
-  Pose pose = r.drift * r.truth;
+  LoopCloser closer(config, t.renderer);
   std::vector<Pose> trajectory(Revisit::now, r.truth);
-  const auto a = closer.attempt(r.m, tracker, tracker, in, pose, trajectory);
+  const auto a = closer.attempt(r.m, t.tracker, t.tracker, t.in, pose, trajectory);
   ASSERT_TRUE(a.has_value());
   ASSERT_TRUE(a->accepted) << a->reason;  // the registration passed
   const std::vector<Eigen::Vector3f> positions = r.m.position;
