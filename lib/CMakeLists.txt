@@ -75,6 +75,7 @@ add_library(instamap
   report/view_page.cpp
   loop/fern_database.cpp
   loop/relocaliser.cpp
+  loop/time_gap.cpp
   loop/deformation_graph.cpp
   loop/loop_closure.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/view_assets.cpp

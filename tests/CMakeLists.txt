@@ -39,20 +39,12 @@ instamap_test(test_pipeline LABELS unit SOURCES pipeline/mapper_test.cpp)
 # The mapper's tests once more on the scalar reference kernels (INSTAMAP_SIMD=scalar, util/simd.hpp).
 add_test(NAME simd.scalar_reference_mapper COMMAND test_pipeline)
 set_tests_properties(simd.scalar_reference_mapper PROPERTIES ENVIRONMENT INSTAMAP_SIMD=scalar LABELS unit)
-# KNOWN DEFECT (issue 12, 2026-12-15): under the sanitizer build (-O1) with the AVX3
-# kernels, the 45-frame-gap test does not resume tracking; with AVX2, SSE4 and the
-# scalar reference it does, and in the release build with AVX3 too. The float-lane
-# tracker's last-digit differences change where frame 70 (the first after the gap)
-# converges: ICP residual 1.1x the recent frames', pairs 0.62x, photometric residual
-# 2.2x. The lost-frame rule needs the ICP residual above 1.25x, so the frame is fused
-# at a wrong pose and the map is spoiled. The acceptance is fragile, not the kernel
-# wrong (the kernels match their references in this build).
-# Until that is fixed, the sanitizer build runs these tests on the scalar reference.
-if(INSTAMAP_SANITIZE)
-  instamap_test(test_loop LABELS unit ENV INSTAMAP_SIMD=scalar SOURCES loop/relocalisation_test.cpp)
-else()
-  instamap_test(test_loop LABELS unit SOURCES loop/relocalisation_test.cpp)
-endif()
+# KNOWN DEFECT (issue 12, 2026-12-15, docs/loop.md): without timestamps, under the
+# sanitizer build (-O1) with the AVX3 kernels, the first frame after a 45-frame gap
+# passes the lost-frame test at a wrong pose. That one test
+# (Relocalisation.TrackingResumesAfter45MissingFramesWithoutTimestamps) switches itself
+# to the scalar reference in that build; with timestamps the gap is found from them.
+instamap_test(test_loop LABELS unit SOURCES loop/relocalisation_test.cpp)
 instamap_test(test_loop_closure LABELS unit SOURCES loop/deformation_graph_test.cpp loop/loop_closure_test.cpp)
 target_link_libraries(test_loop_closure PRIVATE Ceres::ceres)  # ceres::Jet for the derivative check
 instamap_test(test_report LABELS unit SOURCES report/view_page_test.cpp report/map_views_test.cpp)

@@ -195,7 +195,7 @@ int cmdRun(const ArgList& argv) {
         }
       }
     }
-    const pipeline::FrameResult r = mapper.process(f->rgb, f->depth, pw, det ? &*det : nullptr);
+    const pipeline::FrameResult r = mapper.process(f->rgb, f->depth, pw, det ? &*det : nullptr, f->info.timestamp);
     done.push_back({f->info.stem, f->info.timestamp, f->info.stamp_text, r.pose});
     if (!isValidPose(r.pose, 1e-6)) throw InputError(f->info.rgb, "tracking produced an invalid pose");
     traj.write(f->info.timestamp, r.pose, f->info.stamp_text);

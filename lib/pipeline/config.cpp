@@ -198,6 +198,9 @@ void visitAll(Visitor& v, MapperConfig& c) {
           "after a gap the view holds surfaces the map does not have)", {0, 1});
   v.field("max_icp_rmse", rl.max_icp_rmse, "acceptance: largest point-to-plane RMSE (metres) of a registration, whatever the reference",
           {0, 1, true});
+  v.field("max_time_gap", rl.max_time_gap,
+          "a frame whose timestamp follows the previous one's by more than this times the usual interval comes after "
+          "missing frames and is relocalised, not tracked from the guess (0 = off)", {0, 1e6});
 
   v.section("loop_closure");
   auto& lc = c.loop_closure;

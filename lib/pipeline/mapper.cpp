@@ -49,14 +49,15 @@ Mapper::Mapper(const MapperConfig& config, const CameraModel& camera, int width,
         t.max_translation = 1e9;
         t.max_rotation_deg = 1e9;
         return t;
-      }()) {}
+      }()),
+      time_gaps_(config.relocalisation.max_time_gap, static_cast<std::size_t>(config.relocalisation.history)) {}
 
 FrameResult Mapper::process(const cv::Mat& rgb, const cv::Mat& depth, std::optional<double> predicted_weight) {
   return process(rgb, depth, predicted_weight, nullptr);
 }
 
 FrameResult Mapper::process(const cv::Mat& rgb, const cv::Mat& depth, std::optional<double> predicted_weight,
-                            const semantics::FrameSegmentation* detections) {
+                            const semantics::FrameSegmentation* detections, std::optional<double> timestamp) {
   FrameResult r;
   r.index = frame_;
   const auto t0 = Clock::now();
@@ -79,6 +80,16 @@ FrameResult Mapper::process(const cv::Mat& rgb, const cv::Mat& depth, std::optio
   };
   double loop_ms = 0.0;
   const std::size_t valid = relocalise ? static_cast<std::size_t>(cv::countNonZero(frame.levels[0].depth)) : 0;
+  if (timestamp) {
+    // Frames went missing before this one: the camera may be anywhere, so it
+    // is found from the keyframes rather than tracked from the guess.
+    const std::optional<double> gap = time_gaps_.observe(*timestamp);
+    if (gap && relocalise && frame_ > 0) {
+      r.time_gap = *gap;
+      if (lost_since_ < 0) lost_since_ = frame_;
+      motion_ = Pose::Identity();
+    }
+  }
   if (frame_ > 0 && lost_since_ >= 0) {
     // Relocalisation: register the frame to the map from the poses its
     // nearest keyframes' features give, and from the last tracked pose.

@@ -46,6 +46,7 @@ void RunReport::add(const FrameResult& r) {
   w_rgb_.push_back(r.w_rgb);
   if (r.lost) lost_.emplace_back(r.index, r.lost_reason);
   if (r.relocalised_after >= 0) relocalisations_.push_back({r.relocalised_after, r.index, r.relocalised_keyframe});
+  if (r.time_gap > 0.0) time_gaps_.emplace_back(r.index, r.time_gap);
   if (r.loop_closure) loop_attempts_.push_back(*r.loop_closure);
   if (r.loop_applied) addLoopApplied(*r.loop_applied);
   if (r.predicted_from_unstable) ++fallback_predictions_;
@@ -155,6 +156,15 @@ json::Value RunReport::toJson(const Mapper& mapper, bool interrupted) const {
     relocs.push_back(e);
   }
   j.set("relocalisations", relocs);
+  // Frames whose timestamps followed a gap: relocalised rather than tracked.
+  json::Array gaps;
+  for (const auto& [frame, seconds] : time_gaps_) {
+    json::Value e;
+    e.set("frame", frame);
+    e.set("seconds", seconds);
+    gaps.push_back(e);
+  }
+  j.set("time_gaps", gaps);
   j.set("keyframes", mapper.relocaliser().keyframes().size());
   // Every loop-closure attempt (a local one is counted only when the inactive map was in view).
   json::Value lc;

@@ -366,7 +366,7 @@ pipeline::FrameResult process(const StatePtr& s, const py::handle& rgb, const py
     if (!s->mapper.semantic() && (s->semantic.value_or(false) || (!s->semantic && det))) s->mapper.enableSemantics();
     if (det && s->classes.empty() && !det->classes.empty()) s->classes = det->classes;
     cv::cvtColor(rgb_m, s->bgr, cv::COLOR_RGB2BGR);  // the pipeline's images are in OpenCV's order
-    r = s->mapper.process(s->bgr, depth_m, pw, det ? &*det : nullptr);
+    r = s->mapper.process(s->bgr, depth_m, pw, det ? &*det : nullptr, stamp);
     if (!isValidPose(r.pose, 1e-6)) {
       throw InputError("frame " + std::to_string(r.index) + ": tracking produced an invalid pose");
     }
@@ -420,6 +420,9 @@ void bindMapper(py::module_& m) {
       .def_readonly("keyframe", &pipeline::FrameResult::keyframe, "id of the keyframe this frame became, -1 = none")
       .def_readonly("relocalised_after", &pipeline::FrameResult::relocalised_after,
                     "tracking resumed here by relocalisation after the frames since this index were lost (-1 = not)")
+      .def_readonly("time_gap", &pipeline::FrameResult::time_gap,
+                    "seconds since the previous frame when the timestamps showed a gap (the frame was relocalised, not "
+                    "tracked), 0 = none")
       .def_property_readonly("semantics", [](const pipeline::FrameResult& r) {
         py::dict d;
         d["detections"] = r.semantics.detections;

@@ -123,3 +123,17 @@ def test_save_refuses_to_mix_up_outputs(seq, tmp_path):
     m.process_frame(seq[1])
     m.save(tmp_path / "run", overwrite=True)
     assert len((tmp_path / "run" / "trajectory.txt").read_text().strip().splitlines()) == 1 + 2  # header + 2 poses
+
+
+def test_a_gap_in_the_timestamps_is_reported_and_relocalised(seq):
+    m = instamap.Mapper(seq.camera, *seq.size, semantic=False)
+    frames = list(seq)
+    for f in frames[:12]:
+        m.process(f.rgb, f.depth, timestamp=f.timestamp)
+    # Frame 12 arrives 5 s after frame 11 (as if 150 frames had been lost).
+    late = frames[11].timestamp + 5.0
+    r = m.process(frames[12].rgb, frames[12].depth, timestamp=late)
+    assert not r.lost
+    gaps = m.report()["time_gaps"]
+    assert len(gaps) == 1 and gaps[0]["frame"] == 12
+    assert gaps[0]["seconds"] == pytest.approx(5.0, abs=1e-6)

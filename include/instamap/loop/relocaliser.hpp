@@ -53,6 +53,12 @@ struct RelocalisationConfig {
   /// holds surfaces the map does not have yet), [0, 1].
   double min_registration_inlier_ratio = 0.5;
   double max_icp_rmse = 0.03;               ///< absolute cap of a registration's RMSE (metres), (0, 1]
+  /// A frame whose timestamp follows the previous frame's by more than this
+  /// many times the usual interval (median of the last `history`) comes after
+  /// missing frames: it is relocalised, not tracked from the
+  /// constant-velocity guess; 0 = off, [0, 1e6]. Only where frames carry
+  /// timestamps (the CLI's sequences; Mapper::process's timestamp).
+  double max_time_gap = 10.0;
 };
 
 /// The recent tracked frames' ICP statistics: the reference of the acceptance test.

@@ -7,6 +7,7 @@
 
 #include "instamap/core/camera.hpp"
 #include "instamap/loop/loop_closure.hpp"
+#include "instamap/loop/time_gap.hpp"
 #include "instamap/map/splat_renderer.hpp"
 #include "instamap/map/surfel_fusion.hpp"
 #include "instamap/map/surfel_map.hpp"
@@ -43,6 +44,9 @@ struct FrameResult {
   bool predicted_from_unstable = false;  ///< stable surfels covered too little of the view
   SemanticsResult semantics;
   int keyframe = -1;        ///< id of the keyframe this frame became, -1 = none
+  /// Seconds since the previous frame when its timestamp showed a gap (the
+  /// frame was relocalised rather than tracked), 0 = none.
+  double time_gap = 0.0;
   /// Tracking resumed at this frame by relocalisation after the frames since
   /// `lost_since` were lost (-1 = not relocalised).
   int relocalised_after = -1;
@@ -69,8 +73,11 @@ public:
   /// its pixels count as background in every surfel's p_o average).
   void enableSemantics() { semantic_ = true; }
   bool semantic() const { return semantic_; }
+  /// `timestamp` (seconds, optional): a frame that follows the previous
+  /// one by far more than the usual interval (relocalisation.max_time_gap)
+  /// is relocalised instead of tracked.
   FrameResult process(const cv::Mat& rgb, const cv::Mat& depth, std::optional<double> predicted_weight,
-                      const semantics::FrameSegmentation* detections);
+                      const semantics::FrameSegmentation* detections, std::optional<double> timestamp = std::nullopt);
   const semantics::InstanceTable& instances() const { return instances_; }
 
   const map::SurfelMap& map() const { return map_; }
@@ -114,6 +121,7 @@ private:
   std::vector<Pose> trajectory_;  // per frame, deformed with the map
   tracking::JointTracker reloc_tracker_;  // the tracker without its per-frame jump limits (the camera may be far from a guess)  // the recent tracked frames' ICP statistics
   int lost_since_ = -1;  // first lost frame while relocalising, -1 = tracking
+  loop::TimeGapDetector time_gaps_;
   semantics::InstanceTable instances_;
   semantics::SurfaceImage surface_;  // the surface mask outlines follow (reused between frames)
   bool semantic_ = false;

@@ -39,6 +39,7 @@ private:
     int lost_from = 0, resumed_at = 0, keyframe = -1;
   };
   std::vector<Relocalisation> relocalisations_;
+  std::vector<std::pair<int, double>> time_gaps_;  // frame, seconds since the previous frame
   std::vector<loop::LoopAttempt> loop_attempts_;
   std::size_t fallback_predictions_ = 0;
   std::vector<double> detection_input_ms_;
