@@ -42,8 +42,9 @@ set_tests_properties(simd.scalar_reference_mapper PROPERTIES ENVIRONMENT INSTAMA
 # KNOWN DEFECT (issue 12, 2026-12-15, docs/loop.md): without timestamps, under the
 # sanitizer build (-O1) with the AVX3 kernels, the first frame after a 45-frame gap
 # passes the lost-frame test at a wrong pose. That one test
-# (Relocalisation.TrackingResumesAfter45MissingFramesWithoutTimestamps) switches itself
-# to the scalar reference in that build; with timestamps the gap is found from them.
+# (Relocalisation.TrackingResumesAfter45MissingFramesWithoutTimestamps) maps on the
+# scalar reference kernels (tracker.simd, preprocess.simd false) in that build; with
+# timestamps the gap is found from them.
 instamap_test(test_loop LABELS unit SOURCES loop/relocalisation_test.cpp)
 instamap_test(test_loop_closure LABELS unit SOURCES loop/deformation_graph_test.cpp loop/loop_closure_test.cpp)
 target_link_libraries(test_loop_closure PRIVATE Ceres::ceres)  # ceres::Jet for the derivative check

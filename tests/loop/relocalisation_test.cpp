@@ -1,7 +1,5 @@
 // Relocalisation (issue 12): fern codes, keyframes, feature-based initial
 // poses, the acceptance test, and the mapper resuming after missing frames.
-#include <cstdlib>
-
 #include <gtest/gtest.h>
 
 #include "instamap/eval/trajectory_metrics.hpp"
@@ -135,9 +133,10 @@ TEST(Acceptance, ComparesARegistrationWithTheRecentFrames) {
 /// results of the frames kept and their sequence indices.
 std::vector<std::pair<std::size_t, pipeline::FrameResult>> mapWithGap(const io::Sequence& seq, std::size_t gap_first,
                                                                      std::size_t gap, bool relocalise,
-                                                                     bool timestamps = true) {
+                                                                     bool timestamps = true, bool scalar = false) {
   pipeline::MapperConfig cfg;
   cfg.relocalisation.enabled = relocalise;
+  cfg.preprocess.simd = cfg.tracker.simd = !scalar;  // false: the scalar (double) reference kernels
   pipeline::Mapper mapper(cfg, seq.camera(), 320, 240, std::make_unique<tracking::ConstantRgbWeight>(cfg.pipeline.rgb_weight));
   std::vector<std::pair<std::size_t, pipeline::FrameResult>> out;
   for (std::size_t i = 0; i < seq.size(); ++i) {
@@ -232,14 +231,16 @@ TEST(Relocalisation, TrackingResumesAfter45MissingFrames) {
 /// the scalar reference (tests/CMakeLists.txt).
 TEST(Relocalisation, TrackingResumesAfter45MissingFramesWithoutTimestamps) {
 #if defined(__SANITIZE_ADDRESS__)
-  setenv("INSTAMAP_SIMD", "scalar", 1);  // read once per process, by the mapper below
+  constexpr bool kScalar = true;  // the known defect above
+#else
+  constexpr bool kScalar = false;
 #endif
   test::TempDir tmp;
   test::makeSmallSequence(tmp / "seq", 80, 320, 240);
   const auto seq = io::Sequence::open(tmp / "seq");
   const Trajectory gt = io::readTrajectory(tmp / "seq" / "groundtruth.txt");
   const std::size_t gap_first = 25, gap = 45;
-  const auto results = mapWithGap(seq, gap_first, gap, true, false);
+  const auto results = mapWithGap(seq, gap_first, gap, true, false, kScalar);
   for (const auto& [i, r] : results) EXPECT_EQ(r.time_gap, 0.0) << "frame " << i;
   expectResumedAccurately(results, gt, gap_first + gap);
 }
