@@ -50,6 +50,7 @@ add_library(instamap
   tracking/joint_tracker.cpp
   tracking/rgb_weight.cpp
   tracking/rgb_features.cpp
+  tracking/motion_model.cpp
   learn/logistic_regression.cpp
   pipeline/config.cpp
   pipeline/mapper.cpp

@@ -103,6 +103,9 @@ void visitAll(Visitor& v, MapperConfig& c) {
   v.field("rgb_weight", q.rgb_weight, "constant photometric weight w_rgb", {0, 1e6});
   v.field("min_stable_coverage", q.min_stable_coverage, "predict from all active surfels when stable ones cover less than this share", {0, 1});
   v.field("constant_velocity", q.constant_velocity, "initial guess from the last inter-frame motion");
+  v.field("motion_prior", q.motion_prior,
+          "the guess extrapolates the last motion only along directions its data pinned down: shrunk by (A + L)^-1 A, "
+          "L this share of the tracker information's mean (0 = plain constant velocity)", {0, 1e6});
 
   v.section("semantics");
   auto& a = c.semantics.association;

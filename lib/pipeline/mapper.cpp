@@ -4,6 +4,7 @@
 
 #include "instamap/core/error.hpp"
 #include "instamap/core/se3.hpp"
+#include "instamap/tracking/motion_model.hpp"
 #include "instamap/util/simd.hpp"
 
 namespace instamap::pipeline {
@@ -139,7 +140,7 @@ FrameResult Mapper::process(const cv::Mat& rgb, const cv::Mat& depth, std::optio
     r.times.track = ms(t2, t3);
     const Pose next = r.track.pose;
     if (!r.lost) {
-      motion_ = orthonormalized(pose_.inverse() * next);
+      motion_ = tracking::dampedMotion(pose_, next, r.track.information, config_.pipeline.motion_prior);
       pose_ = orthonormalized(next);
     } else if (relocalise) {
       // Keep the last tracked pose (the guess would fly on) and relocalise from the next frame.

@@ -37,6 +37,23 @@ inline Pose expSE3(const Vector6d& xi) {
   return T;
 }
 
+/// Logarithm of a rigid transform: the xi with expSE3(xi) = T (|phi| < pi).
+inline Vector6d logSE3(const Pose& T) {
+  const Eigen::AngleAxisd aa(T.linear());
+  const double theta = aa.angle();
+  const Eigen::Vector3d phi = theta * aa.axis();
+  const Eigen::Matrix3d W = skew(phi);
+  Eigen::Matrix3d Vinv = Eigen::Matrix3d::Identity() - 0.5 * W;
+  if (theta > 1e-10) {
+    const double t2 = theta * theta;
+    Vinv += (1.0 / t2) * (1.0 - theta * std::sin(theta) / (2.0 * (1.0 - std::cos(theta)))) * W * W;
+  }
+  Vector6d xi;
+  xi.head<3>() = Vinv * T.translation();
+  xi.tail<3>() = phi;
+  return xi;
+}
+
 /// The nearest proper rigid transform: rotation re-projected onto SO(3).
 /// Compositions drift otherwise, and Isometry's transpose-inverse compounds it.
 inline Pose orthonormalized(const Pose& T) {

@@ -22,6 +22,14 @@ struct PipelineConfig {
   double rgb_weight = 0.01;          ///< constant w_rgb (chosen by measurement, docs/benchmarks.md)
   double min_stable_coverage = 0.3;  ///< below this share of rendered pixels, predict from all active surfels
   bool constant_velocity = true;     ///< initial guess from the last inter-frame motion
+  /// The last motion is extrapolated only along the directions its frame's
+  /// data pinned down (tracking/motion_model.hpp): it is shrunk by
+  /// (A + L)^-1 A, A the tracker's information, L this share of A's mean
+  /// translation and rotation information on the diagonal; a direction ten
+  /// times weaker than its block's mean keeps half its motion (0 = the plain
+  /// constant velocity), [0, 1e6]. Chosen on the room scans, checked on the
+  /// other sequences (docs/benchmarks.md).
+  double motion_prior = 0.1;
 };
 
 struct SemanticsConfig {
