@@ -11,6 +11,22 @@
 #include "instamap/util/simd.hpp"
 
 namespace instamap::pipeline {
+namespace {
+
+/// (a, b) pairs as an array of {first_name: a, second_name: b} objects.
+template <typename A, typename B>
+json::Array pairsJson(const std::vector<std::pair<A, B>>& pairs, const char* first_name, const char* second_name) {
+  json::Array out;
+  for (const auto& [a, b] : pairs) {
+    json::Value e;
+    e.set(first_name, a);
+    e.set(second_name, b);
+    out.push_back(e);
+  }
+  return out;
+}
+
+}  // namespace
 
 long peakRssBytes() {
   rusage u{};
@@ -135,14 +151,7 @@ json::Value RunReport::toJson(const Mapper& mapper, bool interrupted) const {
   j.set("interrupted", interrupted);
   j.set("frames_processed", times_.size());
   j.set("frames_lost", lost_.size());
-  json::Array lost;
-  for (const auto& [i, why] : lost_) {
-    json::Value e;
-    e.set("frame", i);
-    e.set("reason", why);
-    lost.push_back(e);
-  }
-  j.set("lost", lost);
+  j.set("lost", pairsJson(lost_, "frame", "reason"));
   j.set("predictions_from_unstable_surfels", fallback_predictions_);
   json::Array relocs;
   for (const auto& x : relocalisations_) {
@@ -157,14 +166,7 @@ json::Value RunReport::toJson(const Mapper& mapper, bool interrupted) const {
   }
   j.set("relocalisations", relocs);
   // Frames whose timestamps followed a gap: relocalised rather than tracked.
-  json::Array gaps;
-  for (const auto& [frame, seconds] : time_gaps_) {
-    json::Value e;
-    e.set("frame", frame);
-    e.set("seconds", seconds);
-    gaps.push_back(e);
-  }
-  j.set("time_gaps", gaps);
+  j.set("time_gaps", pairsJson(time_gaps_, "frame", "seconds"));
   j.set("keyframes", mapper.relocaliser().keyframes().size());
   // Every loop-closure attempt (a local one is counted only when the inactive map was in view).
   json::Value lc;

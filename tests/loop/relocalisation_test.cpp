@@ -174,7 +174,6 @@ void expectResumedAccurately(const std::vector<std::pair<std::size_t, pipeline::
             0.05);
 }
 
-
 TEST(TimeGaps, AFrameFarLaterThanTheUsualIntervalFollowsAGap) {
   loop::TimeGapDetector d(10.0, 30);
   double t = 100.0;
