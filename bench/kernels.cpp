@@ -21,6 +21,8 @@
 #include "instamap/semantics/boundary_refinement.hpp"
 #include "instamap/semantics/instance_fusion.hpp"
 #include "instamap/semantics/label_islands.hpp"
+#include "instamap/semantics/instance_export.hpp"
+#include "instamap/semantics/mask_depth_gate.hpp"
 
 using namespace instamap;
 
@@ -180,6 +182,39 @@ void BM_LabelIslands(benchmark::State& state) {
   state.counters["surfels"] = static_cast<double>(labelled.size());
 }
 BENCHMARK(BM_LabelIslands)->Unit(benchmark::kMillisecond);
+
+/// The exported masks' depth gate (semantics.mask_depth_gate): recording a
+/// frame's depth edges (every frame, in the semantic step) and gating the
+/// reprojected mask of the fixture's map with them (once per frame at export).
+void BM_MaskDepthEdges(benchmark::State& state) {
+  auto& f = fixture();
+  semantics::DepthEdges e;
+  for (auto _ : state) {
+    e = semantics::recordDepthEdges(f.raw.depth, 5000.0, f.frame.filtered_depth, {});
+    benchmark::DoNotOptimize(e.depth.data());
+  }
+  state.counters["recorded_share"] = static_cast<double>(e.pixels()) / static_cast<double>(f.raw.depth.total());
+  state.counters["bytes"] = static_cast<double>(e.bytes());
+}
+BENCHMARK(BM_MaskDepthEdges)->Unit(benchmark::kMillisecond);
+
+void BM_MaskDepthGate(benchmark::State& state) {
+  auto& f = fixture();
+  const semantics::DepthEdges e = semantics::recordDepthEdges(f.raw.depth, 5000.0, f.frame.filtered_depth, {});
+  const map::RenderedModel m = f.renderer.render(f.surfels, f.pose, map::SurfelFilter::All, 12, false);
+  cv::Mat mask(m.index.size(), CV_16U);
+  std::size_t changed = 0;
+  for (auto _ : state) {
+    state.PauseTiming();
+    mask.setTo(0);
+    mask.setTo(1, m.index >= 0);
+    state.ResumeTiming();
+    changed = semantics::gateMaskByDepth(mask, m.levels[0].depth, e, {});
+    benchmark::DoNotOptimize(changed);
+  }
+  state.counters["relabelled"] = static_cast<double>(changed);
+}
+BENCHMARK(BM_MaskDepthGate)->Unit(benchmark::kMillisecond);
 
 // Loop closure (issue 12): a deformation graph of a 7-Scenes-sized map
 // (1.5 M surfels: 300 nodes) along a 600-frame path, 1400 constraints (a

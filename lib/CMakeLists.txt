@@ -68,6 +68,7 @@ add_library(instamap
   semantics/boundary_refinement.cpp
   semantics/label_islands.cpp
   semantics/instance_export.cpp
+  semantics/mask_depth_gate.cpp
   util/base64.cpp
   util/simd.cpp
   tracking/gauss_newton_simd.cpp

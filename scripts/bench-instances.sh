@@ -10,8 +10,10 @@
 #             paper (the paper's refinement only) | none
 #   p_o:      new (frames that missed an established instance are skipped;
 #             the default) | paper (averaged over every observing frame)
-# and the orbit with `paper` (the paper's association, p_o and refinement)
-# and `default`. Every run uses THREADS OpenMP threads, JOBS runs at a time;
+# plus `outline-new-nogate` (the default map, masks the plain reprojection
+# without the depth gate), and the orbit with `paper` (the paper's
+# association, p_o, refinement and plain reprojected masks), `default` and
+# `default-nogate`. Every run uses THREADS OpenMP threads, JOBS runs at a time;
 # then the arc's and the orbit's defaults are mapped once more alone with 2
 # threads for the semantic step's time. Each run is followed by `eval iou` (per object: IoU,
 # precision, recall, instances, area) and `eval recon`. Prints the Markdown
@@ -31,8 +33,10 @@ mkdir -p "$out/config"
 [ -f "$out/orbit/groundtruth.txt" ] || "$bin" synth "$out/orbit" --frames 1200 --seed 3 > /dev/null
 cfg() { echo "{\"semantics\": {$2}}" > "$out/config/$1.json"; }
 cfg default ''
-cfg paper '"extent_association": false, "skip_missed_frames": false, "outline": false, "islands": false'
+cfg paper '"extent_association": false, "skip_missed_frames": false, "outline": false, "islands": false, "mask_depth_gate": false'
+cfg default-nogate '"mask_depth_gate": false'
 cfg outline-new ''
+cfg outline-new-nogate '"mask_depth_gate": false'
 cfg outline-paper '"skip_missed_frames": false'
 cfg paper-new '"outline": false, "islands": false'
 cfg paper-paper '"outline": false, "skip_missed_frames": false, "islands": false'
@@ -40,9 +44,9 @@ cfg none-new '"outline": false, "refine": false, "islands": false'
 cfg none-paper '"outline": false, "refine": false, "skip_missed_frames": false, "islands": false'
 runs=()
 for seq in arc arc-bleed arc-coarse; do
-  for v in outline-new outline-paper paper-new paper-paper none-new none-paper; do runs+=("$seq:$v"); done
+  for v in outline-new outline-new-nogate outline-paper paper-new paper-paper none-new none-paper; do runs+=("$seq:$v"); done
 done
-runs+=(orbit:paper orbit:default)
+runs+=(orbit:paper orbit:default orbit:default-nogate)
 map_one() {  # SEQ:VARIANT [THREADS] [RUN-NAME]
   local seq="${1%%:*}" v="${1##*:}" t="${2:-$threads}" name="${3:-${1%%:*}-${1##*:}}"
   local dir="$out/runs/$name"
@@ -56,7 +60,7 @@ map_one() {  # SEQ:VARIANT [THREADS] [RUN-NAME]
 export -f map_one
 export out bin threads
 # The orbit runs first: they are the longest.
-printf '%s\n' orbit:paper orbit:default "${runs[@]:0:18}" | xargs -P "$jobs" -I{} bash -c 'map_one "$@"' _ {}
+printf '%s\n' orbit:paper orbit:default orbit:default-nogate "${runs[@]:0:21}" | xargs -P "$jobs" -I{} bash -c 'map_one "$@"' _ {}
 map_one arc:default 2 arc-default-2threads
 map_one orbit:default 2 orbit-default-2threads
 /usr/bin/python3 - "$out" "${runs[@]}" <<'PY' | tee "$out/table.md"

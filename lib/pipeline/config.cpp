@@ -146,6 +146,19 @@ void visitAll(Visitor& v, MapperConfig& c) {
   v.field("extent_cell_px", a.extent.cell_px, "footprint grid cell (pixels)", {1, 64});
   v.field("extent_depth_margin", a.extent.depth_margin, "metres beyond an instance's depth range that still count",
           {0, 1});
+  auto& mg = c.semantics.mask_gate;
+  v.field("mask_depth_gate", mg.enabled,
+          "exported masks: a pixel where the rendered surface is not the one the frame measured (a disc overhanging a "
+          "silhouette) takes the label of the measured one (false = the plain reprojection)");
+  v.field("mask_gate_radius_px", mg.radius_px,
+          "... looked for within this many pixels; frames keep their depth only this close to a depth edge", {1, 8});
+  v.field("mask_gate_depth_sigmas", mg.depth_sigmas,
+          "a rendered and a measured depth are the same surface within this many sigma of the axial noise "
+          "0.0012 + 0.0019 (z - 0.4)^2 m", {0, 100, true});
+  v.field("mask_gate_edge_sigmas", mg.edge_sigmas,
+          "frames keep their depth within mask_gate_radius_px of a hole or of a bend of 1/z of more than this many sigma "
+          "(second difference, in depth units, on the filtered depth)",
+          {0, 100, true});
   v.field("min_observations", c.semantics.min_observations, "instances detected in fewer frames are left out of the outputs (false positives)", {1, 1e6});
   auto& b = c.semantics.refinement;
   v.field("refine", b.enabled, "boundary refinement on (--no-refine turns it off)");

@@ -40,6 +40,7 @@ Mapper::Mapper(const MapperConfig& config, const CameraModel& camera, int width,
       tracker_(config.tracker),
       fusion_(config.fusion),
       rgb_weight_(std::move(rgb_weight)),
+      depth_units_per_metre_(camera.depth_units_per_metre),
       instance_fusion_(config.semantics.association),
       refiner_(config.semantics.refinement),
       relocaliser_(config.relocalisation, camera.K),
@@ -153,6 +154,16 @@ FrameResult Mapper::process(const cv::Mat& rgb, const cv::Mat& depth, std::optio
   r.pose = pose_;
   const auto t4 = Clock::now();
   double semantics_ms = 0.0;
+  if (semantic_ && config_.semantics.mask_gate.enabled) {
+    // Every frame's depth edges, lost ones too: the masks are rendered for every frame.
+    const auto e0 = Clock::now();
+    depth_edges_.resize(static_cast<std::size_t>(frame_));
+    // The sensor's depth as it is, beyond the mapped range too: a wall 4 m
+    // behind an object's silhouette still shows the object is not there.
+    depth_edges_.push_back(
+        semantics::recordDepthEdges(depth, depth_units_per_metre_, frame.filtered_depth, maskGate()));
+    semantics_ms += ms(e0, Clock::now());
+  }
   if (!r.lost) {
     // A lost frame is not fused: a wrong pose would corrupt the map.
     const map::RenderedModel index = renderer_.renderPoints(map_, pose_, map::SurfelFilter::Active, frame_);
@@ -199,7 +210,7 @@ FrameResult Mapper::process(const cv::Mat& rgb, const cv::Mat& depth, std::optio
         island_labels_cleared_ += r.semantics.islands.cleared;
         islands_clean_at_ = frame_ + 1;
       }
-      semantics_ms = ms(s0, s1) + ms(s2, Clock::now());
+      semantics_ms += ms(s0, s1) + ms(s2, Clock::now());
     } else {
       r.fusion = fusion_.fuse(map_, frame, index, pose_, frame_);
     }

@@ -1,5 +1,7 @@
 #include "instamap/pipeline/run_output.hpp"
 
+#include <optional>
+
 #include "instamap/core/error.hpp"
 #include "instamap/eval/trajectory_metrics.hpp"
 #include "instamap/io/image_file.hpp"
@@ -82,18 +84,32 @@ RunOutputSummary writeRunOutputs(const std::filesystem::path& dir, const Mapper&
   if (!options.sequence.empty()) rep.set("sequence", options.sequence);
   std::vector<int> ids;
   if (options.semantic) {
+    std::optional<std::size_t> relabelled;
     ids = writeInstanceOutputs(dir, mapper);
     summary.objects = ids.size();
     if (options.masks) {
       makeDir(dir / "masks");
       const semantics::OutputInstances output(ids);
-      for (const auto& f : frames) {
-        const cv::Mat mask =
-            semantics::renderInstanceMask(mapper.renderer(), mapper.map(), f.pose, mapper.frames(), output);
+      // At the poses the final map was deformed with (the online ones when
+      // no loop closure moved it), checked against what each frame measured.
+      const std::vector<Pose>& deformed = mapper.finalTrajectory();
+      const semantics::MaskDepthGateConfig gate = mapper.maskGate();
+      relabelled = 0;
+      for (std::size_t i = 0; i < frames.size(); ++i) {
+        const RunFrame& f = frames[i];
+        const Pose& pose = deformed.size() == frames.size() ? deformed[i] : f.pose;
+        const cv::Mat mask = semantics::renderInstanceMask(mapper.renderer(), mapper.map(), pose, mapper.frames(),
+                                                           output, mapper.depthEdges(i), gate, &*relabelled);
         io::writeImage(dir / "masks" / (f.stem + ".png"), mask);
       }
     }
-    rep.set("semantics", report.semanticsJson(mapper, options.skipped_detection_frames));
+    json::Value sem = report.semanticsJson(mapper, options.skipped_detection_frames);
+    json::Value gate;
+    gate.set("enabled", mapper.maskGate().enabled);
+    gate.set("depth_edge_bytes", mapper.depthEdgeBytes());
+    if (relabelled) gate.set("mask_pixels_relabelled", *relabelled);
+    sem.set("mask_depth_gate", gate);
+    rep.set("semantics", sem);
   }
   writeMapViews(dir, mapper, frames, options.semantic ? &ids : nullptr, rep);
   // The poses after every loop-closure deformation (trajectory.txt is the online estimate).

@@ -208,6 +208,7 @@ FramePyramid FramePreprocessor::process(const cv::Mat& rgb, const cv::Mat& depth
   // raw depth, whose noise is zero-mean, while the filter blends depths
   // across edges and would bias ICP (measured: mm on noise-free frames).
   cv::Mat filtered = bilateralFilterDepth(f.raw_depth, config_), raw = f.raw_depth;
+  f.filtered_depth = filtered;
   const auto gate = static_cast<float>(config_.pyramid_depth_gate);
   for (int l = 0; l < kLevels; ++l) {
     Level& L = f.levels[static_cast<std::size_t>(l)];

@@ -98,7 +98,8 @@ OutputInstances::OutputInstances(const std::vector<int>& ids) {
 }
 
 cv::Mat renderInstanceMask(const map::SplatRenderer& renderer, const map::SurfelMap& map, const Pose& pose, int now,
-                           const OutputInstances& output) {
+                           const OutputInstances& output, const DepthEdges* edges, const MaskDepthGateConfig& gate,
+                           std::size_t* relabelled) {
   const map::RenderedModel m = renderer.render(map, pose, map::SurfelFilter::Stable, now, false);
   cv::Mat out(m.instance.size(), CV_16UC1);
   for (int v = 0; v < out.rows; ++v) {
@@ -108,6 +109,10 @@ cv::Mat renderInstanceMask(const map::SplatRenderer& renderer, const map::Surfel
       const int id = output(in[u]);
       o[u] = id <= 65535 ? static_cast<std::uint16_t>(id) : 0;
     }
+  }
+  if (edges != nullptr && gate.enabled) {
+    const std::size_t n = gateMaskByDepth(out, m.levels[0].depth, *edges, gate);
+    if (relabelled != nullptr) *relabelled += n;
   }
   return out;
 }

@@ -13,6 +13,7 @@
 #include "instamap/semantics/boundary_refinement.hpp"
 #include "instamap/semantics/instance_fusion.hpp"
 #include "instamap/semantics/label_islands.hpp"
+#include "instamap/semantics/mask_depth_gate.hpp"
 #include "instamap/tracking/joint_tracker.hpp"
 #include "instamap/util/json.hpp"
 
@@ -36,6 +37,8 @@ struct SemanticsConfig {
   semantics::InstanceFusionConfig association;
   semantics::RefinementConfig refinement;
   semantics::LabelIslandConfig islands;
+  /// Exported masks checked against each frame's depth.
+  semantics::MaskDepthGateConfig mask_gate;
   int min_observations = 3;  ///< instances detected in fewer frames are not output (false positives)
 };
 

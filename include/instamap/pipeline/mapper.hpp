@@ -102,6 +102,19 @@ public:
   /// Surfel labels dropped as label islands so far (semantics.islands).
   std::size_t islandLabelsCleared() const { return island_labels_cleared_; }
   const loop::Relocaliser& relocaliser() const { return relocaliser_; }
+  /// With semantics: frame `i`'s measured depth near its depth edges, for the
+  /// exported masks (semantics.mask_depth_gate); nullptr when not recorded.
+  const semantics::DepthEdges* depthEdges(std::size_t i) const {
+    return i < depth_edges_.size() && depth_edges_[i].width > 0 ? &depth_edges_[i] : nullptr;
+  }
+  /// Memory held by those records.
+  std::size_t depthEdgeBytes() const {
+    std::size_t n = 0;
+    for (const auto& e : depth_edges_) n += e.bytes();
+    return n;
+  }
+  /// The exported masks' depth gate (semantics.mask_depth_gate and its keys).
+  semantics::MaskDepthGateConfig maskGate() const { return config_.semantics.mask_gate; }
   /// True while tracking is lost and relocalisation has not yet succeeded.
   bool relocalising() const { return lost_since_ >= 0; }
 
@@ -113,6 +126,7 @@ private:
   tracking::JointTracker tracker_;
   map::SurfelFusion fusion_;
   std::unique_ptr<tracking::RgbWeightProvider> rgb_weight_;
+  double depth_units_per_metre_;
   semantics::InstanceFusion instance_fusion_;
   semantics::BoundaryRefiner refiner_;
   loop::Relocaliser relocaliser_;
@@ -124,6 +138,7 @@ private:
   loop::TimeGapDetector time_gaps_;
   semantics::InstanceTable instances_;
   semantics::SurfaceImage surface_;  // the surface mask outlines follow (reused between frames)
+  std::vector<semantics::DepthEdges> depth_edges_;  // per frame, for the exported masks (empty record: none)
   bool semantic_ = false;
   int frame_ = 0;
   std::size_t island_labels_cleared_ = 0;

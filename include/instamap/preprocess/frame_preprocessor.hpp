@@ -35,6 +35,7 @@ struct Level {
 
 struct FramePyramid {
   cv::Mat raw_depth;  ///< CV_32F metres, unfiltered, range-gated (fusion input)
+  cv::Mat filtered_depth;  ///< CV_32F metres, bilateral-filtered raw_depth (level 0; the normals' source)
   cv::Mat colour;     ///< CV_8UC3 BGR
   std::array<Level, kLevels> levels;
 };

@@ -15,6 +15,7 @@
 #include "instamap/map/splat_renderer.hpp"
 #include "instamap/map/surfel_map.hpp"
 #include "instamap/semantics/instance_table.hpp"
+#include "instamap/semantics/mask_depth_gate.hpp"
 #include "instamap/util/json.hpp"
 
 namespace instamap::semantics {
@@ -67,8 +68,13 @@ private:
 };
 
 /// Instance ids (CV_16UC1) of the map's stable surfels rendered as discs
-/// from a pose, passed through `output` (ids above 65535 become 0).
+/// from a pose, passed through `output` (ids above 65535 become 0). With the
+/// frame's depth edges (and gate.enabled), pixels where the rendered surface
+/// is not the one the frame measured take the label of the one it measured
+/// (gateMaskByDepth; `relabelled`, when given, is increased by their number).
 cv::Mat renderInstanceMask(const map::SplatRenderer& renderer, const map::SurfelMap& map, const Pose& camera_to_world,
-                           int now, const OutputInstances& output = OutputInstances::all());
+                           int now, const OutputInstances& output = OutputInstances::all(),
+                           const DepthEdges* edges = nullptr, const MaskDepthGateConfig& gate = {},
+                           std::size_t* relabelled = nullptr);
 
 }  // namespace instamap::semantics
