@@ -11,7 +11,6 @@
 #include "instamap/io/trajectory_io.hpp"
 #include "instamap/pipeline/mapper.hpp"
 #include "instamap/report/map_views.hpp"
-#include "instamap/semantics/segmenter.hpp"
 #include "instamap/synth/renderer.hpp"
 #include "instamap/synth/scene.hpp"
 #include "support/test_support.hpp"
@@ -65,14 +64,7 @@ TEST(MapViews, MatchTheSceneAndTheReprojectedMasks) {
   const auto seq = io::Sequence::open(tmp / "seq");
   pipeline::MapperConfig cfg;
   pipeline::Mapper mapper(cfg, seq.camera(), W, H, std::make_unique<tracking::ConstantRgbWeight>(cfg.pipeline.rgb_weight));
-  mapper.enableSemantics();
-  semantics::PredictionsSegmenter seg(tmp / "seq" / "predictions", true);
-  std::vector<Pose> cams;
-  for (std::size_t i = 0; i < seq.size(); ++i) {
-    const auto f = seq.load(i);
-    const auto det = seg.segment({i, f.info.stem, f.rgb.size(), &f.rgb});
-    cams.push_back(mapper.process(f.rgb, f.depth, std::nullopt, det ? &*det : nullptr).pose);
-  }
+  const std::vector<Pose> cams = test::mapWithPredictions(mapper, seq);
   std::vector<int> ids;
   for (const auto& s : semantics::summarizeInstances(mapper.map(), mapper.instances(), 3)) ids.push_back(s.id);
   ASSERT_GE(ids.size(), 3u);

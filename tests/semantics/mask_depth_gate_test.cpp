@@ -10,7 +10,6 @@
 #include "instamap/pipeline/mapper.hpp"
 #include "instamap/semantics/instance_export.hpp"
 #include "instamap/semantics/mask_depth_gate.hpp"
-#include "instamap/semantics/segmenter.hpp"
 #include "support/test_support.hpp"
 
 using namespace instamap;
@@ -149,14 +148,7 @@ TEST(MaskDepthGate, TheExportedMasksOfTheSmallSceneGainPrecisionAndKeepTheirReca
   const auto seq = io::Sequence::open(tmp / "seq");
   pipeline::MapperConfig cfg;
   pipeline::Mapper mapper(cfg, seq.camera(), W, H, std::make_unique<tracking::ConstantRgbWeight>(cfg.pipeline.rgb_weight));
-  mapper.enableSemantics();
-  semantics::PredictionsSegmenter seg(tmp / "seq" / "predictions", true);
-  std::vector<Pose> cams;
-  for (std::size_t i = 0; i < seq.size(); ++i) {
-    const auto f = seq.load(i);
-    const auto det = seg.segment({i, f.info.stem, f.rgb.size(), &f.rgb});
-    cams.push_back(mapper.process(f.rgb, f.depth, std::nullopt, det ? &*det : nullptr).pose);
-  }
+  const std::vector<Pose> cams = test::mapWithPredictions(mapper, seq);
   mapper.flush();
   ASSERT_NE(mapper.depthEdges(0), nullptr);
   ASSERT_NE(mapper.depthEdges(seq.size() - 1), nullptr);

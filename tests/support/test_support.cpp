@@ -9,6 +9,7 @@
 #include <unistd.h>
 
 #include "instamap/core/error.hpp"
+#include "instamap/semantics/segmenter.hpp"
 
 namespace instamap::test {
 
@@ -48,6 +49,18 @@ synth::SynthConfig smallSynthConfig(int frames, int width, int height) {
 
 synth::SynthSummary makeSmallSequence(const std::filesystem::path& dir, int frames, int width, int height) {
   return synth::writeSyntheticSequence(dir, smallSynthConfig(frames, width, height));
+}
+
+std::vector<Pose> mapWithPredictions(pipeline::Mapper& mapper, const io::Sequence& seq) {
+  mapper.enableSemantics();
+  semantics::PredictionsSegmenter seg(seq.dir() / "predictions", true);
+  std::vector<Pose> poses;
+  for (std::size_t i = 0; i < seq.size(); ++i) {
+    const auto f = seq.load(i);
+    const auto det = seg.segment({i, f.info.stem, f.rgb.size(), &f.rgb});
+    poses.push_back(mapper.process(f.rgb, f.depth, std::nullopt, det ? &*det : nullptr).pose);
+  }
+  return poses;
 }
 
 std::string errorOf(const std::function<void()>& f) {

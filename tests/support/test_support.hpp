@@ -5,6 +5,11 @@
 #include <functional>
 #include <string>
 
+#include <vector>
+
+#include "instamap/core/pose.hpp"
+#include "instamap/io/sequence.hpp"
+#include "instamap/pipeline/mapper.hpp"
 #include "instamap/synth/sequence_writer.hpp"
 
 namespace instamap::test {
@@ -30,6 +35,10 @@ std::string readText(const std::filesystem::path& file);
 synth::SynthConfig smallSynthConfig(int frames = 4, int width = 80, int height = 60);
 synth::SynthSummary makeSmallSequence(const std::filesystem::path& dir, int frames = 4, int width = 80,
                                       int height = 60);
+
+/// Maps every frame of `seq` with semantics enabled and the detections of
+/// its `predictions` folder (strict); returns the tracked poses.
+std::vector<Pose> mapWithPredictions(pipeline::Mapper& mapper, const io::Sequence& seq);
 
 /// The message of the InputError that `f` throws, "" when it throws none.
 std::string errorOf(const std::function<void()>& f);
