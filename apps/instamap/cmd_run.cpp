@@ -167,6 +167,7 @@ int cmdRun(const ArgList& argv) {
   io::TrajectoryWriter traj(out_dir / "trajectory.txt");
   pipeline::Mapper mapper(cfg, seq.camera(), first.rgb.cols, first.rgb.rows, std::move(weight));
   if (segmenter) mapper.enableSemantics();
+  if (no_masks) mapper.keepDepthEdges(false);  // nothing would read them
   std::vector<pipeline::RunFrame> done;  // per processed frame, for the reprojected masks
   pipeline::RunReport report;
   std::signal(SIGINT, onSignal);

@@ -154,7 +154,7 @@ FrameResult Mapper::process(const cv::Mat& rgb, const cv::Mat& depth, std::optio
   r.pose = pose_;
   const auto t4 = Clock::now();
   double semantics_ms = 0.0;
-  if (semantic_ && config_.semantics.mask_gate.enabled) {
+  if (semantic_ && keep_depth_edges_ && config_.semantics.mask_gate.enabled) {
     // Every frame's depth edges, lost ones too: the masks are rendered for every frame.
     const auto e0 = Clock::now();
     depth_edges_.resize(static_cast<std::size_t>(frame_));

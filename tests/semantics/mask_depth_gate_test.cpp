@@ -183,4 +183,14 @@ TEST(MaskDepthGate, TheExportedMasksOfTheSmallSceneGainPrecisionAndKeepTheirReca
   const double r_gated = static_cast<double>(tp_gated) / static_cast<double>(truth);
   EXPECT_LT(fp_gated, fp_plain * 2 / 3) << "precision " << p_plain << " -> " << p_gated;
   EXPECT_GE(r_gated, r_plain - 0.005) << "recall " << r_plain << " -> " << r_gated;
+  EXPECT_GT(mapper.depthEdgeBytes(), 0u);
+
+  // A mapper that will write no masks keeps no records.
+  pipeline::Mapper bare(cfg, seq.camera(), W, H, std::make_unique<tracking::ConstantRgbWeight>(cfg.pipeline.rgb_weight));
+  bare.keepDepthEdges(false);
+  bare.enableSemantics();
+  const auto f = seq.load(0);
+  bare.process(f.rgb, f.depth, std::nullopt, nullptr);
+  EXPECT_EQ(bare.depthEdges(0), nullptr);
+  EXPECT_EQ(bare.depthEdgeBytes(), 0u);
 }

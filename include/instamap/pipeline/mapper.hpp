@@ -102,6 +102,10 @@ public:
   /// Surfel labels dropped as label islands so far (semantics.islands).
   std::size_t islandLabelsCleared() const { return island_labels_cleared_; }
   const loop::Relocaliser& relocaliser() const { return relocaliser_; }
+  /// Whether frames keep their depth edges for the exported masks (on by
+  /// default with semantics.mask_depth_gate; off when no masks will be
+  /// written, e.g. `instamap run --no-masks`, to save their memory).
+  void keepDepthEdges(bool keep) { keep_depth_edges_ = keep; }
   /// With semantics: frame `i`'s measured depth near its depth edges, for the
   /// exported masks (semantics.mask_depth_gate); nullptr when not recorded.
   const semantics::DepthEdges* depthEdges(std::size_t i) const {
@@ -140,6 +144,7 @@ private:
   semantics::SurfaceImage surface_;  // the surface mask outlines follow (reused between frames)
   std::vector<semantics::DepthEdges> depth_edges_;  // per frame, for the exported masks (empty record: none)
   bool semantic_ = false;
+  bool keep_depth_edges_ = true;
   int frame_ = 0;
   std::size_t island_labels_cleared_ = 0;
   int islands_clean_at_ = -1;  // frames_ when the last label-island pass ran (-1: none yet)
