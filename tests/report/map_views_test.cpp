@@ -58,13 +58,12 @@ TEST(Overview, FramesEveryPointFromAbove) {
 }
 
 TEST(MapViews, MatchTheSceneAndTheReprojectedMasks) {
-  test::TempDir tmp;
-  const int W = 320, H = 240;
-  test::makeSmallSequence(tmp / "seq", 30, W, H);
-  const auto seq = io::Sequence::open(tmp / "seq");
-  pipeline::MapperConfig cfg;
-  pipeline::Mapper mapper(cfg, seq.camera(), W, H, std::make_unique<tracking::ConstantRgbWeight>(cfg.pipeline.rgb_weight));
-  const std::vector<Pose> cams = test::mapWithPredictions(mapper, seq);
+  test::SmallSemanticRun run;
+  const int W = run.width, H = run.height;
+  const auto& seq = run.seq;
+  const auto& cams = run.cams;
+  const pipeline::Mapper& mapper = run.mapper;
+  const auto& tmp = run.tmp;
   std::vector<int> ids;
   for (const auto& s : semantics::summarizeInstances(mapper.map(), mapper.instances(), 3)) ids.push_back(s.id);
   ASSERT_GE(ids.size(), 3u);

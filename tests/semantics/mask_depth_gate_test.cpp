@@ -142,13 +142,13 @@ TEST(MaskDepthGate, PixelsWithoutARenderedSurfaceOrWithTheMeasuredOneAreKept) {
 TEST(MaskDepthGate, TheExportedMasksOfTheSmallSceneGainPrecisionAndKeepTheirRecall) {
   // The mapper's record of each frame's depth edges, used as the run's
   // masks use it, against the frame's ground-truth labels.
-  test::TempDir tmp;
-  const int W = 320, H = 240;
-  test::makeSmallSequence(tmp / "seq", 30, W, H);
-  const auto seq = io::Sequence::open(tmp / "seq");
-  pipeline::MapperConfig cfg;
-  pipeline::Mapper mapper(cfg, seq.camera(), W, H, std::make_unique<tracking::ConstantRgbWeight>(cfg.pipeline.rgb_weight));
-  const std::vector<Pose> cams = test::mapWithPredictions(mapper, seq);
+  test::SmallSemanticRun run;
+  const int W = run.width, H = run.height;
+  const auto& seq = run.seq;
+  const auto& cfg = run.cfg;
+  const auto& cams = run.cams;
+  pipeline::Mapper& mapper = run.mapper;
+  const auto& tmp = run.tmp;
   mapper.flush();
   ASSERT_NE(mapper.depthEdges(0), nullptr);
   ASSERT_NE(mapper.depthEdges(seq.size() - 1), nullptr);

@@ -63,6 +63,16 @@ std::vector<Pose> mapWithPredictions(pipeline::Mapper& mapper, const io::Sequenc
   return poses;
 }
 
+SmallSemanticRun::SmallSemanticRun(int frames, int w, int h)
+    : width(w),
+      height(h),
+      seq([&] {
+        makeSmallSequence(tmp / "seq", frames, w, h);
+        return io::Sequence::open(tmp / "seq");
+      }()),
+      mapper(cfg, seq.camera(), w, h, std::make_unique<tracking::ConstantRgbWeight>(cfg.pipeline.rgb_weight)),
+      cams(mapWithPredictions(mapper, seq)) {}
+
 std::string errorOf(const std::function<void()>& f) {
   try {
     f();

@@ -40,6 +40,18 @@ synth::SynthSummary makeSmallSequence(const std::filesystem::path& dir, int fram
 /// its `predictions` folder (strict); returns the tracked poses.
 std::vector<Pose> mapWithPredictions(pipeline::Mapper& mapper, const io::Sequence& seq);
 
+/// A small synthetic sequence (tmp/seq) mapped with its predictions by a
+/// default mapper: the map, its poses and the sequence for the checks.
+struct SmallSemanticRun {
+  explicit SmallSemanticRun(int frames = 30, int width = 320, int height = 240);
+  TempDir tmp;
+  int width, height;
+  io::Sequence seq;
+  pipeline::MapperConfig cfg;
+  pipeline::Mapper mapper;
+  std::vector<Pose> cams;
+};
+
 /// The message of the InputError that `f` throws, "" when it throws none.
 std::string errorOf(const std::function<void()>& f);
 
