@@ -1,7 +1,5 @@
 #include "instamap/pipeline/run_output.hpp"
 
-#include <optional>
-
 #include "instamap/core/error.hpp"
 #include "instamap/eval/trajectory_metrics.hpp"
 #include "instamap/io/image_file.hpp"
@@ -84,7 +82,7 @@ RunOutputSummary writeRunOutputs(const std::filesystem::path& dir, const Mapper&
   if (!options.sequence.empty()) rep.set("sequence", options.sequence);
   std::vector<int> ids;
   if (options.semantic) {
-    std::optional<std::size_t> relabelled;
+    std::size_t relabelled = 0;  // mask pixels the depth gate changed
     ids = writeInstanceOutputs(dir, mapper);
     summary.objects = ids.size();
     if (options.masks) {
@@ -94,12 +92,11 @@ RunOutputSummary writeRunOutputs(const std::filesystem::path& dir, const Mapper&
       // no loop closure moved it), checked against what each frame measured.
       const std::vector<Pose>& deformed = mapper.finalTrajectory();
       const semantics::MaskDepthGateConfig gate = mapper.maskGate();
-      relabelled = 0;
       for (std::size_t i = 0; i < frames.size(); ++i) {
         const RunFrame& f = frames[i];
         const Pose& pose = deformed.size() == frames.size() ? deformed[i] : f.pose;
         const cv::Mat mask = semantics::renderInstanceMask(mapper.renderer(), mapper.map(), pose, mapper.frames(),
-                                                           output, mapper.depthEdges(i), gate, &*relabelled);
+                                                           output, mapper.depthEdges(i), gate, &relabelled);
         io::writeImage(dir / "masks" / (f.stem + ".png"), mask);
       }
     }
@@ -107,7 +104,7 @@ RunOutputSummary writeRunOutputs(const std::filesystem::path& dir, const Mapper&
     json::Value gate;
     gate.set("enabled", mapper.maskGate().enabled);
     gate.set("depth_edge_bytes", mapper.depthEdgeBytes());
-    if (relabelled) gate.set("mask_pixels_relabelled", *relabelled);
+    if (options.masks) gate.set("mask_pixels_relabelled", relabelled);
     sem.set("mask_depth_gate", gate);
     rep.set("semantics", sem);
   }

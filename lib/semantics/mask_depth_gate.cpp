@@ -53,7 +53,7 @@ DepthEdges recordDepthEdges(const cv::Mat& depth, double units_per_metre, const 
     const bool inner_v = v >= 2 && v < H - 2;
     for (int u = 0; u < W; ++u) {
       if (!(w[u] > 0.0f)) continue;
-      const float limit = k * axialDepthSigma(z[u]) * w[u] * w[u];
+      const float limit = k * axialDepthSigma<float>(z[u]) * w[u] * w[u];
       const bool inner = inner_v && u >= 2 && u < W - 2;
       if (inner && w[u - 1] > 0.0f && w[u + 1] > 0.0f && row[1][u] > 0.0f && row[3][u] > 0.0f) {
         // The common case: all four neighbours measured.

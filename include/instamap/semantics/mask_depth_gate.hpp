@@ -22,6 +22,8 @@
 
 #include <opencv2/core.hpp>
 
+#include "instamap/core/depth_noise.hpp"
+
 namespace instamap::semantics {
 
 struct MaskDepthGateConfig {
@@ -40,13 +42,11 @@ struct MaskDepthGateConfig {
   double edge_sigmas = 6.0;
 };
 
-/// The axial depth noise of a structured-light or time-of-flight RGB-D
-/// camera at depth z (metres): Nguyen, Izadi, Lovell 2012.
-inline float axialDepthSigma(float z) { return 0.0012f + 0.0019f * (z - 0.4f) * (z - 0.4f); }
+using instamap::axialDepthSigma;  // core/depth_noise.hpp
 
 /// Whether a rendered depth and a measured one (metres, both > 0) are the same surface.
 inline bool depthsAgree(float rendered, float measured, float sigmas) {
-  return std::abs(measured - rendered) <= sigmas * axialDepthSigma(measured);
+  return std::abs(measured - rendered) <= sigmas * axialDepthSigma<float>(measured);
 }
 
 /// A frame's measured depth at the pixels near a depth edge: runs of

@@ -2,13 +2,15 @@
 /// Kinect-like depth and colour noise, as small pure functions.
 #include <random>
 
+#include "instamap/core/depth_noise.hpp"
+
 namespace instamap::synth {
 
 struct KinectNoiseConfig {
   double min_depth = 0.4;          ///< closer returns are invalid (m)
   double max_depth = 5.0;          ///< farther returns are invalid (m)
-  double sigma_base = 0.0012;      ///< axial sigma at 0.4 m (m)
-  double sigma_quadratic = 0.0019; ///< sigma growth per (z - 0.4 m)^2
+  double sigma_base = kAxialSigmaBase;            ///< axial sigma at 0.4 m (m)
+  double sigma_quadratic = kAxialSigmaQuadratic;  ///< sigma growth per (z - 0.4 m)^2
   double grazing_start_deg = 70.0; ///< dropout probability ramps from here...
   double grazing_full_deg = 82.0;  ///< ...to certain dropout here
   double random_dropout = 0.003;   ///< dropout probability of any pixel
@@ -17,8 +19,7 @@ struct KinectNoiseConfig {
 
 /// Axial standard deviation at depth z (grows with the square of distance).
 inline double depthSigma(const KinectNoiseConfig& c, double z) {
-  const double d = z - 0.4;
-  return c.sigma_base + c.sigma_quadratic * d * d;
+  return axialDepthSigma(z, c.sigma_base, c.sigma_quadratic);
 }
 
 /// Probability that a return at the given incidence angle is lost.
