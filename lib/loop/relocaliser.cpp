@@ -1,6 +1,8 @@
 #include "instamap/loop/relocaliser.hpp"
 
 #include <algorithm>
+#include <chrono>
+#include <exception>
 
 #include <opencv2/calib3d.hpp>
 #include <opencv2/features2d.hpp>
@@ -141,21 +143,52 @@ bool Relocaliser::fit(const Features& f, const Keyframe& k, Candidate& c) const 
   return true;
 }
 
+std::vector<std::optional<Relocaliser::Candidate>> Relocaliser::fitAll(const Features& f,
+                                                                      const std::vector<const Keyframe*>& refs,
+                                                                      const std::vector<FernDatabase::Match>& matches) const {
+  // Each fit (matching, then PnP RANSAC, ~15 ms on 7-Scenes) is independent
+  // of the others and deterministic (OpenCV's RANSAC seeds its own
+  // generator), so they run in parallel and their results keep their order.
+  std::vector<std::optional<Candidate>> out(refs.size());
+  std::vector<std::exception_ptr> failed(refs.size());
+  const auto n = static_cast<int>(refs.size());
+#pragma omp parallel for schedule(dynamic, 1)
+  for (int r = 0; r < n; ++r) {
+    const auto R = static_cast<std::size_t>(r);
+    try {
+      Candidate c;
+      if (R < matches.size()) {
+        c.keyframe = matches[R].id;
+        c.dissimilarity = matches[R].dissimilarity;
+      }
+      if (fit(f, *refs[R], c)) out[R] = c;
+    } catch (...) {
+      failed[R] = std::current_exception();
+    }
+  }
+  for (const auto& e : failed)
+    if (e) std::rethrow_exception(e);
+  return out;
+}
+
 std::vector<Relocaliser::Candidate> Relocaliser::candidates(const FernCode& code, const cv::Mat& bgr, const cv::Mat&) {
   std::vector<Candidate> out;
   const Features f = detect(bgr);
   if (f.keypoints.size() < static_cast<std::size_t>(config_.min_pnp_inliers)) return out;
+  const std::vector<FernDatabase::Match> near = ferns_.nearest(code, static_cast<std::size_t>(config_.candidates));
+  std::vector<const Keyframe*> refs;
+  for (const auto& m : near) refs.push_back(&keyframes_[static_cast<std::size_t>(m.id)]);
   if (last_frame_ >= 0) {
     if (!last_) last_ = describe(last_bgr_, last_depth_, last_pose_, last_frame_);
-    Candidate c;
-    if (fit(f, *last_, c)) out.push_back(c);
+    refs.push_back(&*last_);  // after the keyframes: fitAll takes their ids by position
   }
-  for (const auto& m : ferns_.nearest(code, static_cast<std::size_t>(config_.candidates))) {
-    Candidate c;
-    c.keyframe = m.id;
-    c.dissimilarity = m.dissimilarity;
-    if (fit(f, keyframes_[static_cast<std::size_t>(m.id)], c)) out.push_back(c);
+  std::vector<std::optional<Candidate>> fitted = fitAll(f, refs, near);
+  if (last_frame_ >= 0) {
+    // The latest tracked frame first, as the stable sort below keeps it among equals.
+    std::rotate(fitted.rbegin(), fitted.rbegin() + 1, fitted.rend());
   }
+  for (const auto& c : fitted)
+    if (c) out.push_back(*c);
   std::stable_sort(out.begin(), out.end(), [](const Candidate& a, const Candidate& b) { return a.pnp_inliers > b.pnp_inliers; });
   return out;
 }
@@ -169,13 +202,11 @@ std::optional<Relocaliser::Candidate> Relocaliser::loopCandidate(const FernCode&
   if (near.empty()) return std::nullopt;
   const Features f = detect(bgr);
   if (f.keypoints.size() < static_cast<std::size_t>(config_.min_pnp_inliers)) return std::nullopt;
+  std::vector<const Keyframe*> refs;
+  for (const auto& m : near) refs.push_back(&keyframes_[static_cast<std::size_t>(m.id)]);
   std::optional<Candidate> best;
-  for (const auto& m : near) {
-    Candidate c;
-    c.keyframe = m.id;
-    c.dissimilarity = m.dissimilarity;
-    if (fit(f, keyframes_[static_cast<std::size_t>(m.id)], c) && (!best || c.pnp_inliers > best->pnp_inliers)) best = c;
-  }
+  for (const auto& c : fitAll(f, refs, near))
+    if (c && (!best || c->pnp_inliers > best->pnp_inliers)) best = c;
   return best;
 }
 
@@ -190,36 +221,50 @@ void Relocaliser::moveKeyframes(const std::function<Pose(const Pose&, int)>& mov
     last_pose_ = moved(last_pose_, last_frame_);
     last_.reset();
   }
+  queued_.clear();  // initial poses in the map before it moved
 }
 
 Relocaliser::Outcome Relocaliser::relocalise(const FernCode& code, const cv::Mat& bgr, const cv::Mat& depth,
                                              const Pose& last_pose, std::size_t valid_pixels, const TrackingHistory& recent,
                                              const std::function<tracking::TrackResult(const Pose&)>& register_from) {
-  // Each registration renders the map and tracks: the budget bounds a lost frame's time.
-  std::vector<Candidate> guesses;
-  const auto distinct = [&](const Pose& p) {
-    for (const auto& g : guesses)
-      if ((g.pose.translation() - p.translation()).norm() < 0.01 &&
-          Eigen::AngleAxisd(g.pose.linear().transpose() * p.linear()).angle() < 0.02)
-        return false;
-    return true;
-  };
-  const auto budget = static_cast<std::size_t>(config_.max_registrations);
-  for (const auto& c : candidates(code, bgr, depth))
-    if (guesses.size() + 1 < budget && distinct(c.pose)) guesses.push_back(c);
-  Candidate last;
-  last.pose = last_pose;
-  last.keyframe = kLastTrackedPose;
-  guesses.push_back(last);
+  using Clock = std::chrono::steady_clock;
+  const auto since = [](Clock::time_point t) { return std::chrono::duration<double, std::milli>(Clock::now() - t).count(); };
   Outcome out;
+  if (queued_.empty()) {
+    // A feature search: its initial poses are tried over this and the next
+    // lost frames, registrations_per_frame at a time, so that no frame takes
+    // the search and several registrations (each a render and a tracking).
+    const auto t0 = Clock::now();
+    const auto budget = static_cast<std::size_t>(config_.max_registrations);
+    const auto distinct = [&](const Pose& p) {
+      for (const auto& g : queued_)
+        if ((g.pose.translation() - p.translation()).norm() < 0.01 &&
+            Eigen::AngleAxisd(g.pose.linear().transpose() * p.linear()).angle() < 0.02)
+          return false;
+      return true;
+    };
+    for (const auto& c : candidates(code, bgr, depth))
+      if (queued_.size() + 1 < budget && distinct(c.pose)) queued_.push_back(c);
+    Candidate last;
+    last.pose = last_pose;
+    last.keyframe = kLastTrackedPose;
+    queued_.push_back(last);
+    out.searched = true;
+    out.features_ms = since(t0);
+  }
   out.problem = "no registration passed";
-  for (std::size_t g = 0; g < guesses.size(); ++g) {
-    const tracking::TrackResult t = register_from(guesses[g].pose);
+  for (int g = 0; g < config_.registrations_per_frame && !queued_.empty(); ++g) {
+    const Candidate guess = queued_.front();
+    queued_.erase(queued_.begin());
+    const auto r0 = Clock::now();
+    const tracking::TrackResult t = register_from(guess.pose);
+    out.registration_ms.push_back(since(r0));
     const std::string problem = registrationProblem(t, valid_pixels, recent, config_, true);
     if (problem.empty()) {
       out.accepted = true;
       out.track = t;
-      out.source = guesses[g].keyframe;
+      out.source = guess.keyframe;
+      queued_.clear();
       return out;
     }
     if (g == 0) out.problem = problem;

@@ -193,7 +193,9 @@ void visitAll(Visitor& v, MapperConfig& c) {
           "a tracked frame becomes a keyframe when its fern code differs this much from every keyframe's", {0, 1});
   v.field("candidates", rl.candidates, "nearest keyframes (by fern code) whose features are matched for a lost frame", {1, 100});
   v.field("max_registrations", rl.max_registrations,
-          "registrations to the map tried per lost frame (PnP poses with the most inliers, then the last tracked pose)", {1, 100});
+          "initial poses one feature search gives a lost camera (PnP poses with the most inliers, then the last tracked pose)", {1, 100});
+  v.field("registrations_per_frame", rl.registrations_per_frame,
+          "of them, registrations to the map (render + track) per lost frame; the rest on the next lost frames", {1, 100});
   v.field("max_features", rl.max_features, "ORB features per keyframe and per lost frame", {50, 10000});
   v.field("match_ratio", rl.match_ratio, "ratio test of feature matches (best / second best distance)", {0, 1, true});
   v.field("min_pnp_inliers", rl.min_pnp_inliers, "matches that must agree with a PnP pose for it to be tried", {6, 10000});

@@ -98,7 +98,12 @@ FrameResult Mapper::process(const cv::Mat& rgb, const cv::Mat& depth, std::optio
     const auto l0 = Clock::now();
     const loop::Relocaliser::Outcome o = relocaliser_.relocalise(
         fernCode(), frame.colour, frame.raw_depth, pose_, valid, history_, [&](const Pose& guess) {
-          const map::RenderedModel model = renderer_.render(map_, guess, map::SurfelFilter::All, frame_, true);
+          // The confirmed (stable) map, active or not, as tracking predicts
+          // from stable surfels; all of them where too few are stable there.
+          map::RenderedModel model = renderer_.render(map_, guess, map::SurfelFilter::Stable, frame_, true);
+          if (coverage(model) < config_.pipeline.min_stable_coverage) {
+            model = renderer_.render(map_, guess, map::SurfelFilter::All, frame_, true);
+          }
           return reloc_tracker_.track(frame, model, guess, r.w_rgb);
         });
     r.track = o.track;

@@ -94,6 +94,68 @@ TEST(Relocaliser, KeyframesAreNewViewsAndFeaturesGiveThePose) {
   EXPECT_TRUE(from_last);
 }
 
+TEST(Relocaliser, InitialPosesAreSpreadOverTheLostFrames) {
+  // One feature search gives up to max_registrations initial poses; a lost
+  // frame registers registrations_per_frame of them and leaves the rest to the
+  // next lost frames, which search again only when none are left.
+  const View k0 = render(0.0), other = render(12.0), prev = render(0.8), lost = render(1.0);
+  auto setUp = [&](int per_frame) {
+    loop::RelocalisationConfig cfg;
+    cfg.max_registrations = 3;
+    cfg.registrations_per_frame = per_frame;
+    auto r = std::make_unique<loop::Relocaliser>(cfg, synth::syntheticIntrinsics(320, 240));
+    r->offerKeyframe(r->encode(k0.bgr, k0.depth), k0.bgr, k0.depth, k0.pose, 0);
+    r->offerKeyframe(r->encode(other.bgr, other.depth), other.bgr, other.depth, other.pose, 2);
+    r->rememberTrackedFrame(prev.bgr, prev.depth, prev.pose, 3);
+    return r;
+  };
+  const loop::TrackingHistory recent(30);  // not ready: a registration is judged on its own
+  std::vector<Pose> tried;
+  bool accept_next = false;
+  auto registerFrom = [&](const Pose& guess) {
+    tried.push_back(guess);
+    tracking::TrackResult t;
+    t.pose = guess;
+    t.lost = !accept_next;
+    t.reason = "test: refused";
+    t.icp_rmse = 0.005;
+    return t;
+  };
+  const loop::FernCode code = setUp(1)->encode(lost.bgr, lost.depth);
+
+  // Reference: all initial poses in one frame.
+  auto all = setUp(3);
+  const auto one = all->relocalise(code, lost.bgr, lost.depth, prev.pose, 1000, recent, registerFrom);
+  EXPECT_TRUE(one.searched);
+  EXPECT_FALSE(one.accepted);
+  // PnP poses (near-duplicates dropped), then the last tracked pose.
+  ASSERT_GE(tried.size(), 2u);
+  ASSERT_LE(tried.size(), 3u);
+  EXPECT_EQ(one.registration_ms.size(), tried.size());
+  EXPECT_TRUE(tried.back().isApprox(prev.pose)) << "the last tracked pose comes last";
+  const std::vector<Pose> reference = tried;
+
+  // One per frame: the same poses in the same order over as many frames, one search.
+  tried.clear();
+  auto spread = setUp(1);
+  for (std::size_t f = 0; f < reference.size(); ++f) {
+    const auto o = spread->relocalise(code, lost.bgr, lost.depth, prev.pose, 1000, recent, registerFrom);
+    EXPECT_EQ(o.searched, f == 0) << "frame " << f;
+    EXPECT_EQ(o.registration_ms.size(), 1u);
+    EXPECT_FALSE(o.accepted);
+    EXPECT_EQ(o.problem, "tracking from it failed: test: refused");
+  }
+  ASSERT_EQ(tried.size(), reference.size());
+  for (std::size_t i = 0; i < tried.size(); ++i) EXPECT_TRUE(tried[i].isApprox(reference[i])) << i;
+  // None left: the next frame searches again. An accepted registration
+  // drops the poses left, so the next loss starts with a search.
+  accept_next = true;
+  const auto again = spread->relocalise(code, lost.bgr, lost.depth, prev.pose, 1000, recent, registerFrom);
+  EXPECT_TRUE(again.searched);
+  EXPECT_TRUE(again.accepted);
+  EXPECT_TRUE(spread->relocalise(code, lost.bgr, lost.depth, prev.pose, 1000, recent, registerFrom).searched);
+}
+
 TEST(Acceptance, ComparesARegistrationWithTheRecentFrames) {
   loop::RelocalisationConfig cfg;
   loop::TrackingHistory recent(cfg.history);

@@ -30,7 +30,8 @@ struct RelocalisationConfig {
   FernConfig ferns;
   double new_keyframe_dissimilarity = 0.31; ///< a tracked frame becomes a keyframe when its code differs this much from all, [0, 1]
   int candidates = 5;                       ///< nearest keyframes whose features are matched per lost frame, [1, 100]
-  int max_registrations = 3;                ///< registrations (render + track) tried per lost frame, [1, 100]
+  int max_registrations = 3;                ///< initial poses one feature search gives (PnP poses, then the last tracked pose), [1, 100]
+  int registrations_per_frame = 1;          ///< of them, registrations (render + track) tried per lost frame; the rest on the next lost frames, [1, 100]
   int max_features = 1000;                  ///< ORB features per image, [50, 10000]
   double match_ratio = 0.9;                 ///< Lowe's ratio test of descriptor matches, (0, 1]
   int min_pnp_inliers = 10;                 ///< matches agreeing with a PnP pose for it to be tried, [6, 10000]
@@ -130,12 +131,18 @@ public:
     tracking::TrackResult track;       ///< the accepted registration (empty when none)
     int source = kLastTrackedPose;     ///< where its initial pose came from (Candidate::keyframe)
     std::string problem;               ///< why the first registration tried was refused
+    bool searched = false;             ///< this frame ran a feature search (no initial poses were left)
+    double features_ms = 0.0;          ///< its time: ORB features, matching and PnP (ms)
+    std::vector<double> registration_ms;  ///< each registration tried in this frame, in order (ms)
   };
-  /// One relocalisation attempt for a lost frame: at most max_registrations
-  /// initial poses (the PnP poses with the most inliers, near-duplicates
-  /// skipped, then `last_pose`), each registered by `register_from`, which
-  /// renders the map there and tracks; the first registration that passes
-  /// registrationProblem against `recent` is accepted.
+  /// One relocalisation attempt for a lost frame. When no initial poses are
+  /// left from an earlier lost frame, a feature search gives at most
+  /// max_registrations of them (the PnP poses with the most inliers,
+  /// near-duplicates skipped, then `last_pose`). Of these, the next
+  /// registrations_per_frame are registered by `register_from`, which renders
+  /// the map there and tracks; the rest wait for the next lost frames. The
+  /// first registration that passes registrationProblem against `recent` is
+  /// accepted, and the poses left are dropped.
   Outcome relocalise(const FernCode& code, const cv::Mat& bgr, const cv::Mat& depth, const Pose& last_pose,
                      std::size_t valid_pixels, const TrackingHistory& recent,
                      const std::function<tracking::TrackResult(const Pose&)>& register_from);
@@ -163,6 +170,10 @@ private:
   Keyframe describe(const cv::Mat& bgr, const cv::Mat& depth, const Pose& camera_to_world, int frame) const;
   /// A PnP pose of the query features from a keyframe's, if enough agree.
   bool fit(const Features& query, const Keyframe& k, Candidate& out) const;
+  /// fit() against each of `refs`, in parallel; the i-th result takes the id
+  /// and dissimilarity of matches[i] when there is one.
+  std::vector<std::optional<Candidate>> fitAll(const Features& query, const std::vector<const Keyframe*>& refs,
+                                               const std::vector<FernDatabase::Match>& matches) const;
   RelocalisationConfig config_;
   Intrinsics K_;
   FernDatabase ferns_;
@@ -171,6 +182,7 @@ private:
   Pose last_pose_ = Pose::Identity();
   int last_frame_ = -1;
   std::optional<Keyframe> last_;  // the latest tracked frame described, once needed
+  std::vector<Candidate> queued_;  // initial poses of the last feature search not tried yet
 };
 
 }  // namespace instamap::loop
