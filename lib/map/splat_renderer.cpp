@@ -1,10 +1,13 @@
 #include "instamap/map/splat_renderer.hpp"
 
 #include <cmath>
+#include <algorithm>
 #include <cstring>
+#include <functional>
 #include <stdexcept>
 #include <limits>
 
+#include <omp.h>
 #include <opencv2/imgproc.hpp>
 
 namespace instamap::map {
@@ -25,16 +28,60 @@ std::uint64_t pack(float depth, std::uint32_t index) {
 /// -1. The resolve loops read one scattered surfel per pixel; fetching the
 /// one a few pixels ahead lets those cache misses overlap.
 constexpr int kAhead = 8;
-std::int64_t surfelAhead(const std::atomic<std::uint64_t>* zbuffer, int y, int x, int W) {
+std::int64_t surfelAhead(const std::uint64_t* zbuffer, int y, int x, int W) {
   if (x + kAhead >= W) return -1;
-  const std::uint64_t key = zbuffer[static_cast<std::size_t>(y * W + x + kAhead)].load(std::memory_order_relaxed);
+  const std::uint64_t key = zbuffer[static_cast<std::size_t>(y * W + x + kAhead)];
   return key == kEmpty ? -1 : static_cast<std::int64_t>(key & 0xFFFFFFFFu);
 }
 
-void atomicMin(std::atomic<std::uint64_t>& slot, std::uint64_t value) {
-  std::uint64_t cur = slot.load(std::memory_order_relaxed);
-  while (value < cur && !slot.compare_exchange_weak(cur, value, std::memory_order_relaxed)) {
+inline void keepNearest(std::uint64_t& slot, std::uint64_t key) {
+  if (key < slot) slot = key;
+}
+
+/// Draws with one depth buffer per thread and set, then merges them. In a
+/// parallel region, every thread clears its buffers, calls draw(buffers of
+/// this thread: its set s at [s]) around an orphaned `omp for`, and after a
+/// barrier each set's buffers are merged into the set's first by a per-pixel
+/// minimum. Returns the merged buffer of each set.
+template <std::size_t Sets, typename Draw>
+std::array<std::uint64_t*, Sets> drawPerThread(const SplatRenderer& r, const std::function<std::uint64_t*(std::size_t)>& buffer,
+                                               const Draw& draw) {
+  constexpr std::size_t sets = Sets;
+  const std::size_t pixels = static_cast<std::size_t>(r.width()) * static_cast<std::size_t>(r.height());
+  std::vector<std::uint64_t*> all;
+  std::size_t T = 1;
+#pragma omp parallel
+  {
+#pragma omp single
+    {
+      // Allocated before anyone draws (allocation is not thread-safe).
+      T = static_cast<std::size_t>(omp_get_num_threads());
+      for (std::size_t b = 0; b < sets * T; ++b) all.push_back(buffer(b));
+    }  // implicit barrier
+    const auto t = static_cast<std::size_t>(omp_get_thread_num());
+    std::array<std::uint64_t*, Sets> mine{};
+    for (std::size_t s = 0; s < sets; ++s) {
+      mine[s] = all[s * T + t];
+      std::fill_n(mine[s], pixels, kEmpty);
+    }
+    draw(mine);
+#pragma omp barrier
+    if (T > 1) {
+      const auto n = static_cast<long>(pixels);
+      for (std::size_t s = 0; s < sets; ++s) {
+        std::uint64_t* out = all[s * T];
+#pragma omp for schedule(static)
+        for (long p = 0; p < n; ++p) {
+          std::uint64_t m = out[p];
+          for (std::size_t k = 1; k < T; ++k) m = std::min(m, all[s * T + k][p]);
+          out[p] = m;
+        }
+      }
+    }
   }
+  std::array<std::uint64_t*, Sets> merged{};
+  for (std::size_t s = 0; s < sets; ++s) merged[s] = all[s * T];
+  return merged;
 }
 
 bool passes(const SurfelMap& map, std::size_t i, SurfelFilter filter, int now) {
@@ -99,8 +146,7 @@ ModelLevel subsample(const ModelLevel& src) {
 }  // namespace
 
 SplatRenderer::SplatRenderer(const RenderConfig& config, const Intrinsics& K, int width, int height)
-    : config_(config), K_(K), width_(width), height_(height),
-      zbuffer_(std::make_unique<std::atomic<std::uint64_t>[]>(static_cast<std::size_t>(width) * height)) {
+    : config_(config), K_(K), width_(width), height_(height) {
   // Each pixel's ray (x, y, 1), divided out once instead of per splatted pixel.
   const float fx = static_cast<float>(K_.fx), fy = static_cast<float>(K_.fy), cx = static_cast<float>(K_.cx),
               cy = static_cast<float>(K_.cy);
@@ -108,6 +154,12 @@ SplatRenderer::SplatRenderer(const RenderConfig& config, const Intrinsics& K, in
   ray_y_.resize(static_cast<std::size_t>(height));
   for (int x = 0; x < width; ++x) ray_x_[static_cast<std::size_t>(x)] = (static_cast<float>(x) - cx) / fx;
   for (int y = 0; y < height; ++y) ray_y_[static_cast<std::size_t>(y)] = (static_cast<float>(y) - cy) / fy;
+}
+
+std::uint64_t* SplatRenderer::zbuffer(std::size_t k) const {
+  if (k >= zbuffers_.size()) zbuffers_.resize(k + 1);
+  if (!zbuffers_[k]) zbuffers_[k] = std::make_unique<std::uint64_t[]>(static_cast<std::size_t>(width_) * height_);
+  return zbuffers_[k].get();
 }
 
 void SplatRenderer::cull(const SurfelMap& map, const Pose& T_wc, RenderedModel& out) const {
@@ -154,21 +206,23 @@ void SplatRenderer::cull(const SurfelMap& map, const Pose& T_wc, RenderedModel& 
 RenderedModel SplatRenderer::renderPoints(const SurfelMap& map, const Pose& T_wc, SurfelFilter filter, int now) const {
   RenderedModel out;
   out.pose = T_wc;
-  const int W = width_, H = height_, N = W * H;
+  const int W = width_, H = height_;
   cull(map, T_wc, out);
-  for (int i = 0; i < N; ++i) zbuffer_[static_cast<std::size_t>(i)].store(kEmpty, std::memory_order_relaxed);
   const PointProjector project(T_wc, K_, config_, W, H);
   const Eigen::Matrix3f& Rcw = project.Rcw;
   const Eigen::Vector3f& tcw = project.tcw;
   const float fx = project.fx, fy = project.fy, cx = project.cx, cy = project.cy;
   const auto n_cand = static_cast<long>(candidates_.size());
-#pragma omp parallel for schedule(static)
-  for (long k = 0; k < n_cand; ++k) {
-    const std::uint32_t i = candidates_[static_cast<std::size_t>(k)];
-    std::size_t pixel;
-    std::uint64_t key;
-    if (passes(map, i, filter, now) && project(map, i, pixel, key)) atomicMin(zbuffer_[pixel], key);
-  }
+  const std::uint64_t* zb = drawPerThread<1>(*this, [this](std::size_t b) { return zbuffer(b); },
+                                          [&](const std::array<std::uint64_t*, 1>& z) {
+#pragma omp for schedule(static) nowait
+    for (long k = 0; k < n_cand; ++k) {
+      const std::uint32_t i = candidates_[static_cast<std::size_t>(k)];
+      std::size_t pixel;
+      std::uint64_t key;
+      if (passes(map, i, filter, now) && project(map, i, pixel, key)) keepNearest(z[0][pixel], key);
+    }
+  })[0];
   out.index.create(H, W, CV_32S);
   out.centre_px.create(H, W, CV_32FC2);
   out.confidence.create(H, W, CV_32F);
@@ -177,12 +231,12 @@ RenderedModel SplatRenderer::renderPoints(const SurfelMap& map, const Pose& T_wc
 #pragma omp parallel for
   for (int y = 0; y < H; ++y) {
     for (int x = 0; x < W; ++x) {
-      if (const std::int64_t j = surfelAhead(zbuffer_.get(), y, x, W); j >= 0) {
+      if (const std::int64_t j = surfelAhead(zb, y, x, W); j >= 0) {
         __builtin_prefetch(&map.position[static_cast<std::size_t>(j)]);
         __builtin_prefetch(&map.normal[static_cast<std::size_t>(j)]);
         __builtin_prefetch(&map.confidence[static_cast<std::size_t>(j)]);
       }
-      const std::uint64_t key = zbuffer_[static_cast<std::size_t>(y * W + x)].load(std::memory_order_relaxed);
+      const std::uint64_t key = zb[static_cast<std::size_t>(y * W + x)];
       if (key == kEmpty) {
         out.index.at<int>(y, x) = -1;
         out.levels[0].depth.at<float>(y, x) = 0.0f;
@@ -209,31 +263,29 @@ RenderedModel SplatRenderer::renderPoints(const SurfelMap& map, const Pose& T_wc
 std::array<cv::Mat, 2> SplatRenderer::renderPointIndices(const SurfelMap& map, const Pose& T_wc, SurfelFilter first,
                                                          SurfelFilter second, int now) const {
   RenderedModel culled;
-  const int W = width_, H = height_, N = W * H;
+  const int W = width_, H = height_;
   cull(map, T_wc, culled);
-  auto other = std::make_unique<std::atomic<std::uint64_t>[]>(static_cast<std::size_t>(N));
-  for (int i = 0; i < N; ++i) {
-    zbuffer_[static_cast<std::size_t>(i)].store(kEmpty, std::memory_order_relaxed);
-    other[static_cast<std::size_t>(i)].store(kEmpty, std::memory_order_relaxed);
-  }
   const PointProjector project(T_wc, K_, config_, W, H);
   const auto n_cand = static_cast<long>(candidates_.size());
-#pragma omp parallel for schedule(static)
-  for (long k = 0; k < n_cand; ++k) {
-    const std::uint32_t i = candidates_[static_cast<std::size_t>(k)];
-    const bool a = passes(map, i, first, now), b = passes(map, i, second, now);
-    std::size_t pixel;
-    std::uint64_t key;
-    if (!(a || b) || !project(map, i, pixel, key)) continue;
-    if (a) atomicMin(zbuffer_[pixel], key);
-    if (b) atomicMin(other[pixel], key);
-  }
+  const std::array<std::uint64_t*, 2> zb = drawPerThread<2>(*this, [this](std::size_t b) { return zbuffer(b); },
+                                                            [&](const std::array<std::uint64_t*, 2>& z) {
+#pragma omp for schedule(static) nowait
+    for (long k = 0; k < n_cand; ++k) {
+      const std::uint32_t i = candidates_[static_cast<std::size_t>(k)];
+      const bool a = passes(map, i, first, now), b = passes(map, i, second, now);
+      std::size_t pixel;
+      std::uint64_t key;
+      if (!(a || b) || !project(map, i, pixel, key)) continue;
+      if (a) keepNearest(z[0][pixel], key);
+      if (b) keepNearest(z[1][pixel], key);
+    }
+  });
   std::array<cv::Mat, 2> out{cv::Mat(H, W, CV_32S), cv::Mat(H, W, CV_32S)};
 #pragma omp parallel for
   for (int y = 0; y < H; ++y) {
     for (int x = 0; x < W; ++x) {
       const auto at = static_cast<std::size_t>(y * W + x);
-      const std::uint64_t ka = zbuffer_[at].load(std::memory_order_relaxed), kb = other[at].load(std::memory_order_relaxed);
+      const std::uint64_t ka = zb[0][at], kb = zb[1][at];
       out[0].at<int>(y, x) = ka == kEmpty ? -1 : static_cast<int>(ka & 0xFFFFFFFFu);
       out[1].at<int>(y, x) = kb == kEmpty ? -1 : static_cast<int>(kb & 0xFFFFFFFFu);
     }
@@ -248,9 +300,8 @@ RenderedModel SplatRenderer::render(const SurfelMap& map, const Pose& T_wc, Surf
   }
   RenderedModel out;
   out.pose = T_wc;
-  const int W = width_, H = height_, N = W * H;
+  const int W = width_, H = height_;
   cull(map, T_wc, out);
-  for (int i = 0; i < N; ++i) zbuffer_[static_cast<std::size_t>(i)].store(kEmpty, std::memory_order_relaxed);
   const Eigen::Matrix3d R = T_wc.linear();
   const Eigen::Vector3d t = T_wc.translation();
   const Eigen::Matrix3f Rcw = R.transpose().cast<float>();
@@ -261,29 +312,33 @@ RenderedModel SplatRenderer::render(const SurfelMap& map, const Pose& T_wc, Surf
   const int max_r = config_.max_splat_radius_px;
   const auto n_cand = static_cast<long>(candidates_.size());
 
-#pragma omp parallel for schedule(dynamic, 4096)
-  for (long k = 0; k < n_cand; ++k) {
-    const std::uint32_t i = candidates_[static_cast<std::size_t>(k)];
-    if (!passes(map, i, filter, now)) continue;
-    const Eigen::Vector3f pc = Rcw * map.position[i] + tcw;
-    if (pc.z() < near || pc.z() > far) continue;
-    const Eigen::Vector3f nc = Rcw * map.normal[i];
-    const float r = map.radius[i];
-    const float u = fx * pc.x() / pc.z() + cx, v = fy * pc.y() / pc.z() + cy;
-    // A disc of radius r projects inside a circle of about r f / z pixels.
-    const float rp = std::min(static_cast<float>(max_r), r * fx / pc.z());
-    const int u0 = std::max(0, static_cast<int>(std::ceil(u - rp))), u1 = std::min(W - 1, static_cast<int>(std::floor(u + rp)));
-    const int v0 = std::max(0, static_cast<int>(std::ceil(v - rp))), v1 = std::min(H - 1, static_cast<int>(std::floor(v + rp)));
-    if (nc.dot(pc) >= 0.0f) continue;  // back-facing: rayDiscDepth rejects every pixel
-    for (int y = v0; y <= v1; ++y) {
-      const float ry = ray_y_[static_cast<std::size_t>(y)];
-      for (int x = u0; x <= u1; ++x) {
-        const float rx = ray_x_[static_cast<std::size_t>(x)];
-        const float z = rayDiscDepth(rx, ry, pc, nc, r);
-        if (z > 0.0f) atomicMin(zbuffer_[static_cast<std::size_t>(y * W + x)], pack(z, i));
+  const std::uint64_t* zb = drawPerThread<1>(*this, [this](std::size_t b) { return zbuffer(b); },
+                                          [&](const std::array<std::uint64_t*, 1>& zs) {
+    std::uint64_t* zt = zs[0];
+#pragma omp for schedule(dynamic, 4096) nowait
+    for (long k = 0; k < n_cand; ++k) {
+      const std::uint32_t i = candidates_[static_cast<std::size_t>(k)];
+      if (!passes(map, i, filter, now)) continue;
+      const Eigen::Vector3f pc = Rcw * map.position[i] + tcw;
+      if (pc.z() < near || pc.z() > far) continue;
+      const Eigen::Vector3f nc = Rcw * map.normal[i];
+      const float r = map.radius[i];
+      const float u = fx * pc.x() / pc.z() + cx, v = fy * pc.y() / pc.z() + cy;
+      // A disc of radius r projects inside a circle of about r f / z pixels.
+      const float rp = std::min(static_cast<float>(max_r), r * fx / pc.z());
+      const int u0 = std::max(0, static_cast<int>(std::ceil(u - rp))), u1 = std::min(W - 1, static_cast<int>(std::floor(u + rp)));
+      const int v0 = std::max(0, static_cast<int>(std::ceil(v - rp))), v1 = std::min(H - 1, static_cast<int>(std::floor(v + rp)));
+      if (nc.dot(pc) >= 0.0f) continue;  // back-facing: rayDiscDepth rejects every pixel
+      for (int y = v0; y <= v1; ++y) {
+        const float ry = ray_y_[static_cast<std::size_t>(y)];
+        for (int x = u0; x <= u1; ++x) {
+          const float rx = ray_x_[static_cast<std::size_t>(x)];
+          const float z = rayDiscDepth(rx, ry, pc, nc, r);
+          if (z > 0.0f) keepNearest(zt[static_cast<std::size_t>(y * W + x)], pack(z, i));
+        }
       }
     }
-  }
+  })[0];
 
   out.index.create(H, W, CV_32S);
   out.instance.create(H, W, CV_32S);
@@ -296,12 +351,12 @@ RenderedModel SplatRenderer::render(const SurfelMap& map, const Pose& T_wc, Surf
 #pragma omp parallel for
   for (int y = 0; y < H; ++y) {
     for (int x = 0; x < W; ++x) {
-      if (const std::int64_t j = surfelAhead(zbuffer_.get(), y, x, W); j >= 0) {
+      if (const std::int64_t j = surfelAhead(zb, y, x, W); j >= 0) {
         __builtin_prefetch(&map.colour[static_cast<std::size_t>(j)]);
         __builtin_prefetch(&map.normal[static_cast<std::size_t>(j)]);
         __builtin_prefetch(&map.instance[static_cast<std::size_t>(j)]);
       }
-      std::uint64_t key = zbuffer_[static_cast<std::size_t>(y * W + x)].load(std::memory_order_relaxed);
+      std::uint64_t key = zb[static_cast<std::size_t>(y * W + x)];
       if (key != kEmpty && occluder) {
         // Hidden behind what the occluder (a measured depth) sees in front of it.
         const float d = occluder->at<float>(y, x);

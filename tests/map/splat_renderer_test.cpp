@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <omp.h>
+
 #include "instamap/map/splat_renderer.hpp"
 
 using namespace instamap;
@@ -124,4 +126,71 @@ TEST(SplatRenderer, FrustumCullingKeepsOnlyCellsInView) {
   Pose T = Pose::Identity();
   T.translation() = Eigen::Vector3d(3, 0, 0);
   EXPECT_EQ(r.render(m, T, SurfelFilter::All, 0, false).surfels_considered, 1u);
+}
+
+TEST(SplatRenderer, AnyThreadCountGivesTheSameRenders) {
+  // Each thread draws into its own depth buffer and the buffers are merged
+  // by a per-pixel minimum: the result must not depend on how many threads
+  // drew, nor on which surfels each drew. Many overlapping discs and points
+  // at nearby depths, more than one work chunk per thread.
+  SurfelMap m;
+  std::uint32_t h = 12345;
+  auto next = [&h] {
+    h = h * 1664525u + 1013904223u;
+    return static_cast<float>(h >> 8) / static_cast<float>(1u << 24);
+  };
+  for (int i = 0; i < 30000; ++i) {
+    Surfel s = facing(next() * 1.6f - 0.8f, next() * 1.2f - 0.6f, 1.5f + 0.5f * next(), 0.004f + 0.01f * next());
+    s.normal = Eigen::Vector3f(0.3f * (next() - 0.5f), 0.3f * (next() - 0.5f), -1.0f).normalized();
+    const auto k = m.add(s);
+    if (i % 4 == 0) m.confidence[static_cast<std::size_t>(k)] = 1.0f;  // some unstable
+  }
+  SplatRenderer r(RenderConfig{}, kK, 100, 80);
+  const int threads_before = omp_get_max_threads();
+  struct Renders {
+    cv::Mat splat_index, splat_depth, point_index, point_depth;
+    std::array<cv::Mat, 2> two;
+  };
+  auto renderWith = [&](int threads) {
+    omp_set_num_threads(threads);
+    Renders x;
+    const RenderedModel s = r.render(m, Pose::Identity(), SurfelFilter::Stable, 0, true);
+    x.splat_index = s.index.clone();
+    x.splat_depth = s.levels[0].depth.clone();
+    const RenderedModel p = r.renderPoints(m, Pose::Identity(), SurfelFilter::All, 0);
+    x.point_index = p.index.clone();
+    x.point_depth = p.levels[0].depth.clone();
+    x.two = r.renderPointIndices(m, Pose::Identity(), SurfelFilter::All, SurfelFilter::Stable, 0);
+    return x;
+  };
+  const Renders one = renderWith(1);
+  ASSERT_GT(cv::countNonZero(one.splat_index >= 0), 4000);
+  // Brute force for the point index map: the nearest centre per pixel, ties
+  // to the smaller index.
+  cv::Mat nearest(80, 100, CV_32S, cv::Scalar(-1));
+  cv::Mat nearest_z(80, 100, CV_32F, cv::Scalar(0));
+  for (std::size_t i = 0; i < m.slots(); ++i) {
+    const Eigen::Vector3f& q = m.position[i];
+    const float x = 100.0f * q.x() / q.z() + 49.5f, y = 100.0f * q.y() / q.z() + 39.5f;
+    if (x < -0.5f || y < -0.5f) continue;
+    const int u = static_cast<int>(x + 0.5f), v = static_cast<int>(y + 0.5f);
+    if (u >= 100 || v >= 80) continue;
+    float& z = nearest_z.at<float>(v, u);
+    if (nearest.at<int>(v, u) < 0 || q.z() < z) {
+      z = q.z();
+      nearest.at<int>(v, u) = static_cast<int>(i);
+    }
+  }
+  EXPECT_EQ(cv::norm(one.point_index, nearest, cv::NORM_INF), 0.0);
+  EXPECT_EQ(cv::norm(one.two[0], nearest, cv::NORM_INF), 0.0);
+  for (const int threads : {2, 3, 5}) {
+    const Renders x = renderWith(threads);
+    EXPECT_EQ(cv::norm(x.splat_index, one.splat_index, cv::NORM_INF), 0.0) << threads << " threads";
+    EXPECT_EQ(cv::norm(x.splat_depth, one.splat_depth, cv::NORM_INF), 0.0) << threads << " threads";
+    EXPECT_EQ(cv::norm(x.point_index, one.point_index, cv::NORM_INF), 0.0) << threads << " threads";
+    EXPECT_EQ(cv::norm(x.point_depth, one.point_depth, cv::NORM_INF), 0.0) << threads << " threads";
+    EXPECT_EQ(cv::norm(x.two[0], one.two[0], cv::NORM_INF), 0.0) << threads << " threads";
+    EXPECT_EQ(cv::norm(x.two[1], one.two[1], cv::NORM_INF), 0.0) << threads << " threads";
+  }
+  omp_set_num_threads(threads_before);
 }

@@ -94,10 +94,17 @@ public:
 
 private:
   void cull(const SurfelMap& map, const Pose& camera_to_world, RenderedModel& out) const;
+  /// Depth buffer k (width x height keys), allocated once and kept.
+  std::uint64_t* zbuffer(std::size_t k) const;
   RenderConfig config_;
   Intrinsics K_;
   int width_, height_;
-  mutable std::unique_ptr<std::atomic<std::uint64_t>[]> zbuffer_;
+  /// One depth buffer per thread (and per filter): each thread keeps the
+  /// nearest key of the discs it draws with plain stores, and the buffers
+  /// are then merged by a per-pixel minimum. The minimum does not depend on
+  /// the order, so this gives what one buffer with atomic minima gives,
+  /// without a locked compare-exchange per drawn pixel.
+  mutable std::vector<std::unique_ptr<std::uint64_t[]>> zbuffers_;
   mutable std::vector<std::uint32_t> candidates_;
   mutable std::vector<std::uint64_t> seen_;  ///< cull(): a bit per slot, to put candidates_ in memory order
   std::vector<float> ray_x_, ray_y_;  ///< (x - cx) / fx per column, (y - cy) / fy per row
