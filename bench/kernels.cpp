@@ -4,6 +4,8 @@
 #include <benchmark/benchmark.h>
 #ifdef __GLIBC__
 #include <malloc.h>
+
+#include <cmath>
 #endif
 
 #include "instamap/loop/deformation_graph.hpp"
@@ -113,15 +115,51 @@ BENCHMARK(BM_GaussNewtonIterationLevel0)->ArgsProduct({{0, 1}, {0, 1}})->ArgName
 
 void BM_Fusion(benchmark::State& state) {
   auto& f = fixture();
+  map::FusionConfig c = f.fusion.config();
+  c.simd = state.range(0) != 0;
+  const map::SurfelFusion fusion(c);
   for (auto _ : state) {
     state.PauseTiming();
     map::SurfelMap copy = f.surfels;
     state.ResumeTiming();
     const auto index = f.renderer.renderPoints(copy, f.pose, map::SurfelFilter::Active, 11);
-    benchmark::DoNotOptimize(f.fusion.fuse(copy, f.frame, index, f.pose, 11));
+    benchmark::DoNotOptimize(fusion.fuse(copy, f.frame, index, f.pose, 11));
   }
 }
-BENCHMARK(BM_Fusion)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Fusion)->Arg(0)->Arg(1)->ArgName("simd")->Unit(benchmark::kMillisecond);
+
+/// Fusion's pass 1 alone (the association over the index map's 3x3 windows).
+void BM_FusionAssociation(benchmark::State& state) {
+  auto& f = fixture();
+  const auto index = f.renderer.renderPoints(f.surfels, f.pose, map::SurfelFilter::Active, 11);
+  const preprocess::Level& L0 = f.frame.levels[0];
+  map::AssociationPlanes p;
+  p.depth = f.frame.raw_depth.ptr<float>();
+  p.normal = L0.normal.ptr<float>();
+  p.index = index.index.ptr<std::int32_t>();
+  p.model_depth = index.levels[0].depth.ptr<float>();
+  p.model_confidence = index.confidence.ptr<float>();
+  p.model_normal = index.levels[0].normal.ptr<float>();
+  p.centre = index.centre_px.ptr<float>();
+  p.width = f.frame.raw_depth.cols;
+  p.height = f.frame.raw_depth.rows;
+  const Eigen::Matrix3f R = f.pose.linear().cast<float>();
+  for (int r = 0; r < 3; ++r)
+    for (int k = 0; k < 3; ++k) p.R[3 * r + k] = R(r, k);
+  p.stable_confidence = f.surfels.stableConfidence();
+  p.min_cos_normal = static_cast<float>(std::cos(f.fusion.config().normal_angle_deg * M_PI / 180.0));
+  p.window = static_cast<float>(f.fusion.config().depth_window);
+  p.window_quadratic = static_cast<float>(f.fusion.config().depth_window_quadratic);
+  std::size_t matched = 0;
+  for (auto _ : state) {
+    const auto m = map::associateImage(p, state.range(0) != 0);
+    matched = 0;
+    for (const auto& x : m) matched += x.best >= 0;
+    benchmark::DoNotOptimize(matched);
+  }
+  state.counters["matched"] = static_cast<double>(matched);
+}
+BENCHMARK(BM_FusionAssociation)->Arg(0)->Arg(1)->ArgName("simd")->Unit(benchmark::kMillisecond);
 
 void BM_RgbWeightFeatures(benchmark::State& state) {
   auto& f = fixture();

@@ -73,6 +73,7 @@ add_library(instamap
   util/simd.cpp
   tracking/gauss_newton_simd.cpp
   preprocess/bilateral_simd.cpp
+  map/fusion_association_simd.cpp
   report/map_views.cpp
   report/view_page.cpp
   loop/fern_database.cpp

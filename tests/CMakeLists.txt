@@ -27,7 +27,8 @@ instamap_test(test_synth LABELS unit SOURCES
   synth/scene_test.cpp synth/renderer_test.cpp synth/detector_sim_test.cpp synth/sequence_writer_test.cpp)
 instamap_test(test_preprocess LABELS unit SOURCES preprocess/preprocess_test.cpp preprocess/bilateral_simd_test.cpp)
 target_link_libraries(test_preprocess PRIVATE hwy::hwy)  # runs the SIMD kernels on every target
-instamap_test(test_map LABELS unit SOURCES map/surfel_map_test.cpp map/splat_renderer_test.cpp map/surfel_fusion_test.cpp)
+instamap_test(test_map LABELS unit SOURCES map/surfel_map_test.cpp map/splat_renderer_test.cpp map/surfel_fusion_test.cpp map/fusion_association_simd_test.cpp)
+target_link_libraries(test_map PRIVATE hwy::hwy)  # runs the SIMD kernels on every target
 instamap_test(test_tracking LABELS unit SOURCES tracking/residuals_test.cpp tracking/joint_tracker_test.cpp
   tracking/rgb_weight_test.cpp tracking/simd_kernels_test.cpp tracking/motion_model_test.cpp learn/logistic_regression_test.cpp)
 target_link_libraries(test_tracking PRIVATE hwy::hwy)  # runs the SIMD kernels on every target

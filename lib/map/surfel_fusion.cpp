@@ -1,8 +1,12 @@
 #include "instamap/map/surfel_fusion.hpp"
 
+#include "fusion_association_kernel.hpp"
+#include "instamap/util/simd.hpp"
+
 #include <atomic>
 #include <cmath>
 #include <cstring>
+#include <stdexcept>
 
 namespace instamap::map {
 namespace {
@@ -17,6 +21,88 @@ std::uint64_t packOwner(float dist2, std::uint32_t pixel) {
 }
 
 }  // namespace
+
+PixelMatch associatePixel(const AssociationPlanes& p, int u, int v) {
+  PixelMatch m;
+  const int W = p.width, H = p.height;
+  const std::size_t pix = static_cast<std::size_t>(v) * static_cast<std::size_t>(W) + static_cast<std::size_t>(u);
+  const float z = p.depth[pix];
+  const float* nc = p.normal + 3 * pix;
+  if (z <= 0.0f || std::isnan(nc[0])) return m;
+  m.valid = true;
+  const float win = p.window + p.window_quadratic * z * z;
+  const float* R = p.R;
+  const float wx = R[0] * nc[0] + R[1] * nc[1] + R[2] * nc[2], wy = R[3] * nc[0] + R[4] * nc[1] + R[5] * nc[2],
+              wz = R[6] * nc[0] + R[7] * nc[1] + R[8] * nc[2];
+  float best_conf = 0.0f;
+  for (int dy = -1; dy <= 1; ++dy) {
+    const int y = v + dy;
+    if (y < 0 || y >= H) continue;
+    for (int dx = -1; dx <= 1; ++dx) {
+      const int x = u + dx;
+      if (x < 0 || x >= W) continue;
+      const std::size_t t = static_cast<std::size_t>(y) * static_cast<std::size_t>(W) + static_cast<std::size_t>(x);
+      const std::int32_t j = p.index[t];
+      if (j < 0) continue;
+      const float conf = p.model_confidence[t];
+      const bool stable = conf > p.stable_confidence;
+      const float dz = p.model_depth[t] - z;
+      if (dz < -win) {
+        // The model lies in front of what the sensor sees through it: free space violated.
+        if (dx == 0 && dy == 0 && p.free_space_removal && !stable) m.doomed = j;
+        continue;
+      }
+      const float* mn = p.model_normal + 3 * t;
+      if (dz > win || wx * mn[0] + wy * mn[1] + wz * mn[2] < p.min_cos_normal) continue;  // another surface
+      const float* c = p.centre + 2 * t;  // projected once, in the index map
+      const float du = c[0] - static_cast<float>(u), dv = c[1] - static_cast<float>(v);
+      const float d2 = du * du + dv * dv;
+      if (d2 < m.best_d2 || (d2 == m.best_d2 && conf > best_conf)) {
+        m.best_d2 = d2;
+        m.best = j;
+        m.best_px = static_cast<std::int32_t>(t);
+        best_conf = conf;
+      }
+      if (stable && d2 < m.best_stable_d2) {
+        m.best_stable_d2 = d2;
+        m.best_stable = j;
+        m.best_stable_px = static_cast<std::int32_t>(t);
+      }
+    }
+  }
+  return m;
+}
+
+namespace {
+
+/// Row v of pass 1: the lanes where they fit, the reference elsewhere.
+void matchRow(const AssociationPlanes& planes, int v, bool vectorised, detail::MatchRow& row) {
+  const int W = planes.width, H = planes.height;
+  const int n = vectorised && v >= 1 && v < H - 1 ? detail::associateRowSimd(planes, v, row) : 0;
+  for (int u = 0; u < W; ++u) {
+    if (u == 1 && n > 0) u += n;  // [1, 1 + n) came from the lanes
+    if (u < W) row.set(u, associatePixel(planes, u, v));
+  }
+}
+
+}  // namespace
+
+std::vector<PixelMatch> associateImage(const AssociationPlanes& planes, bool simd) {
+  const int W = planes.width, H = planes.height;
+  std::vector<PixelMatch> out(static_cast<std::size_t>(W) * static_cast<std::size_t>(H));
+  const bool vectorised = simd && simd::enabled();
+#pragma omp parallel
+  {
+    detail::MatchRow row;
+    row.resize(W);
+#pragma omp for schedule(static)
+    for (int v = 0; v < H; ++v) {
+      matchRow(planes, v, vectorised, row);
+      for (int u = 0; u < W; ++u) out[static_cast<std::size_t>(v) * static_cast<std::size_t>(W) + static_cast<std::size_t>(u)] = row.at(u);
+    }
+  }
+  return out;
+}
 
 void fuseMeasurement(SurfelMap& m, std::size_t i, const Eigen::Vector3f& p, const Eigen::Vector3f& n,
                      const Eigen::Vector3f& colour, float radius, float alpha, int now, float max_radius_growth) {
@@ -64,81 +150,64 @@ FusionStats SurfelFusion::fuse(SurfelMap& map, const preprocess::FramePyramid& f
   // keeps the pixel nearest its projected centre.
   // The window's surfels are read from the index map's planes (index,
   // depth, normal, confidence, centre), not from the scattered surfel arrays.
-  const float stable_c = map.stableConfidence();
-  const cv::Mat& idx_depth = index_map.levels[0].depth;
-  const cv::Mat& idx_normal = index_map.levels[0].normal;
-#pragma omp parallel for schedule(static)
-  for (int v = 0; v < H; ++v) {
-    const float* zr = frame.raw_depth.ptr<float>(v);
-    const auto* nr = L0.normal.ptr<cv::Vec3f>(v);
-    for (int u = 0; u < W; ++u) {
-      const std::size_t pix = static_cast<std::size_t>(v * W + u);
-      const float z = zr[u];
-      if (z <= 0.0f || std::isnan(nr[u][0])) continue;
-      const float win = depthWindow(config_, z);
-      const Eigen::Vector3f n_w = R * Eigen::Vector3f(nr[u][0], nr[u][1], nr[u][2]);
-      std::int64_t best = -1, best_stable = -1;
-      int best_px = -1, best_stable_px = -1;  // where they sit in the index map
-      float best_d2 = 1e30f, best_stable_d2 = 1e30f, best_conf = 0.0f;
-      for (int dy = -1; dy <= 1; ++dy) {
-        const int y = v + dy;
-        if (y < 0 || y >= H) continue;
-        const int* irow = index_map.index.ptr<int>(y);
-        const float* drow = idx_depth.ptr<float>(y);
-        const float* crow = index_map.confidence.ptr<float>(y);
-        const auto* nrow = idx_normal.ptr<cv::Vec3f>(y);
-        const auto* prow = index_map.centre_px.ptr<cv::Vec2f>(y);
-        for (int dx = -1; dx <= 1; ++dx) {
-          const int x = u + dx;
-          if (x < 0 || x >= W) continue;
-          const int j = irow[x];
-          if (j < 0) continue;
-          const float conf = crow[x];
-          const bool stable = conf > stable_c;
-          const float dz = drow[x] - z;
-          if (dz < -win) {
-            // The model lies in front of what the sensor sees through it: free space violated.
-            if (dx == 0 && dy == 0 && config_.free_space_removal && !stable) doomed_[pix] = j;
-            continue;
-          }
-          const cv::Vec3f& nj = nrow[x];
-          if (dz > win || n_w.x() * nj[0] + n_w.y() * nj[1] + n_w.z() * nj[2] < min_cos_normal) continue;  // another surface
-          const cv::Vec2f& c = prow[x];  // projected once, in the index map
-          const float du = c[0] - static_cast<float>(u), dv = c[1] - static_cast<float>(v);
-          const float d2 = du * du + dv * dv;
-          if (d2 < best_d2 || (d2 == best_d2 && conf > best_conf)) {
-            best_d2 = d2;
-            best = j;
-            best_px = y * W + x;
-            best_conf = conf;
-          }
-          if (stable && d2 < best_stable_d2) {
-            best_stable_d2 = d2;
-            best_stable = j;
-            best_stable_px = y * W + x;
+  AssociationPlanes planes;
+  planes.depth = frame.raw_depth.ptr<float>();
+  planes.normal = L0.normal.ptr<float>();
+  planes.index = index_map.index.ptr<std::int32_t>();
+  planes.model_depth = index_map.levels[0].depth.ptr<float>();
+  planes.model_confidence = index_map.confidence.ptr<float>();
+  planes.model_normal = index_map.levels[0].normal.ptr<float>();
+  planes.centre = index_map.centre_px.ptr<float>();
+  planes.width = W;
+  planes.height = H;
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) planes.R[3 * r + c] = R(r, c);
+  planes.stable_confidence = map.stableConfidence();
+  planes.min_cos_normal = min_cos_normal;
+  planes.window = static_cast<float>(config_.depth_window);
+  planes.window_quadratic = static_cast<float>(config_.depth_window_quadratic);
+  planes.free_space_removal = config_.free_space_removal;
+  for (const cv::Mat* m : {&frame.raw_depth, &L0.normal, &index_map.index, &index_map.levels[0].depth,
+                           &index_map.confidence, &index_map.levels[0].normal, &index_map.centre_px}) {
+    if (!m->isContinuous() || m->rows != H || m->cols != W) {
+      throw std::invalid_argument("SurfelFusion::fuse: the frame and the index map must be dense images of one size");
+    }
+  }
+  const bool vectorised = config_.simd && simd::enabled();
+#pragma omp parallel
+  {
+    detail::MatchRow row;
+    row.resize(W);
+#pragma omp for schedule(static)
+    for (int v = 0; v < H; ++v) {
+      matchRow(planes, v, vectorised, row);
+      for (int u = 0; u < W; ++u) {
+        const auto U = static_cast<std::size_t>(u);
+        if (!row.valid[U]) continue;
+        const std::size_t pix = static_cast<std::size_t>(v * W + u);
+        if (row.doomed[U] >= 0) doomed_[pix] = row.doomed[U];
+        const std::int64_t best = row.best[U], best_stable = row.best_stable[U];
+        if (best < 0) continue;  // no surfel for this pixel: a new one (pass 3)
+        std::int64_t target = best;
+        int target_px = row.best_px[U];
+        const auto B = static_cast<std::size_t>(best);
+        if (config_.merge_redundant && best_stable >= 0 && best_stable != best && !map.isStable(B)) {
+          // An unstable surfel coinciding with a stable one is redundant.
+          const auto S = static_cast<std::size_t>(best_stable);
+          if ((map.position[S] - map.position[B]).norm() < merge_factor * map.radius[S]) {
+            merged_[pix] = row.best_px[U];
+            target = best_stable;
+            target_px = row.best_stable_px[U];
           }
         }
-      }
-      if (best < 0) continue;  // no surfel for this pixel: a new one (pass 3)
-      std::int64_t target = best;
-      int target_px = best_px;
-      const auto B = static_cast<std::size_t>(best);
-      if (config_.merge_redundant && best_stable >= 0 && best_stable != best && !map.isStable(B)) {
-        // An unstable surfel coinciding with a stable one is redundant.
-        const auto S = static_cast<std::size_t>(best_stable);
-        if ((map.position[S] - map.position[B]).norm() < merge_factor * map.radius[S]) {
-          merged_[pix] = best_px;
-          target = best_stable;
-          target_px = best_stable_px;
+        candidate_[pix] = target;
+        target_px_[pix] = target_px;
+        const float d2 = target == best ? row.best_d2[U] : row.best_stable_d2[U];
+        const std::uint64_t key = packOwner(d2, static_cast<std::uint32_t>(pix));
+        std::atomic<std::uint64_t>& slot = owner[static_cast<std::size_t>(target_px)];
+        std::uint64_t cur = slot.load(std::memory_order_relaxed);
+        while (key < cur && !slot.compare_exchange_weak(cur, key, std::memory_order_relaxed)) {
         }
-      }
-      candidate_[pix] = target;
-      target_px_[pix] = target_px;
-      const float d2 = target == best ? best_d2 : best_stable_d2;
-      const std::uint64_t key = packOwner(d2, static_cast<std::uint32_t>(pix));
-      std::atomic<std::uint64_t>& slot = owner[static_cast<std::size_t>(target_px)];
-      std::uint64_t cur = slot.load(std::memory_order_relaxed);
-      while (key < cur && !slot.compare_exchange_weak(cur, key, std::memory_order_relaxed)) {
       }
     }
   }

@@ -97,6 +97,7 @@ void visitAll(Visitor& v, MapperConfig& c) {
   v.field("merge_redundant", f.merge_redundant, "merge unstable surfels into coinciding stable ones");
   v.field("merge_distance", f.merge_distance, "... closer than this times the stable surfel's radius", {0, 10});
   v.field("label_vote", f.label_vote, "instance labels change by majority vote (false: the latest mask's label wins)");
+  v.field("simd", f.simd, "SIMD association (3x3 windows of the index map; false: the scalar reference)");
 
   v.section("pipeline");
   auto& q = c.pipeline;

@@ -29,6 +29,7 @@ struct FusionConfig {
   bool merge_redundant = true;      ///< merge unstable surfels into a coinciding stable neighbour
   double merge_distance = 0.5;      ///< ... when closer than this times the stable one's radius (neighbours sit ~0.7 apart)
   bool label_vote = true;           ///< a surfel's instance label changes by majority vote, not to the latest mask's
+  bool simd = true;                 ///< association (pass 1's 3x3 windows) in SIMD lanes (false: the scalar reference, associatePixel)
 };
 
 /// Per-pixel extra input to fusion from the semantics module (optional).
@@ -89,6 +90,43 @@ inline void voteLabel(std::int32_t& label, std::uint8_t& votes, std::int32_t obs
     --votes;
   }
 }
+
+/// What pass 1 of fusion reads for its association: the frame's depth and
+/// normals and the point index map's planes, all dense and row-major.
+struct AssociationPlanes {
+  const float* depth = nullptr;         ///< measured depth (metres, 0 = none)
+  const float* normal = nullptr;        ///< measured normals, camera frame, 3 floats per pixel (NaN = none)
+  const std::int32_t* index = nullptr;  ///< index map: surfel per pixel, -1 = none
+  const float* model_depth = nullptr;   ///< its centre's camera-frame depth
+  const float* model_confidence = nullptr;
+  const float* model_normal = nullptr;  ///< world frame, 3 floats per pixel
+  const float* centre = nullptr;        ///< where its centre projects (u, v), 2 floats per pixel
+  int width = 0, height = 0;
+  float R[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};  ///< camera-to-world rotation, row-major
+  float stable_confidence = 0.0f;
+  float min_cos_normal = 0.0f;          ///< cos of the normal window
+  float window = 0.0f, window_quadratic = 0.0f;  ///< depth window: window + window_quadratic z^2
+  bool free_space_removal = true;
+};
+
+/// Pass 1 for one pixel: among the index map's surfels in its 3x3 window that
+/// agree in depth and normal, the one whose centre projects nearest the pixel
+/// (ties: the more confident, then the first in row-major order), and the
+/// nearest stable one; plus the unstable surfel at the pixel itself that lies
+/// in front of the measurement (free space violated), if any.
+struct PixelMatch {
+  bool valid = false;  ///< the pixel has a depth and a normal
+  std::int32_t best = -1, best_px = -1;                ///< surfel and its index-map pixel
+  std::int32_t best_stable = -1, best_stable_px = -1;  ///< the same among stable surfels
+  std::int32_t doomed = -1;
+  float best_d2 = 1e30f, best_stable_d2 = 1e30f;       ///< squared pixel distances of their centres
+};
+/// The scalar reference (the SIMD lanes give the same).
+PixelMatch associatePixel(const AssociationPlanes& planes, int u, int v);
+/// associatePixel for every pixel (row-major), in SIMD lanes where `simd` is
+/// set and INSTAMAP_SIMD allows (the image's border by the reference). What
+/// fuse() runs row by row; for tests and benchmarks.
+std::vector<PixelMatch> associateImage(const AssociationPlanes& planes, bool simd);
 
 /// Confidence-weighted average of one surfel with a measurement (in place).
 /// Geometry is updated only when the measurement's radius is not much larger.
