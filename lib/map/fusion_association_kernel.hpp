@@ -34,6 +34,7 @@ struct MatchRow {
     const auto i = static_cast<std::size_t>(u);
     PixelMatch m;
     m.valid = valid[i] != 0;
+    if (!m.valid) return m;  // the lanes skip the rest for chunks without a valid pixel
     m.best = best[i];
     m.best_px = best_px[i];
     m.best_stable = best_stable[i];

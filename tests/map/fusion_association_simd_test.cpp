@@ -18,7 +18,8 @@ namespace {
 /// Random planes that exercise every branch: missing depth and normals,
 /// empty index-map pixels, surfels in front of and behind the window, normals
 /// inside and outside the cone, stable and unstable surfels, and centres on a
-/// quarter-pixel grid so that equal distances (ties) occur. Width 643 leaves
+/// quarter-pixel grid so that equal distances (ties) occur, and columns
+/// without depth wider than any lane count. Width 643 leaves
 /// a tail on every lane count.
 struct Planes {
   int W = 643, H = 29;
@@ -61,7 +62,8 @@ Planes makePlanes(const Eigen::Matrix3f& R, unsigned seed) {
   for (std::size_t i = 0; i < n; ++i) {
     const int u = static_cast<int>(i % static_cast<std::size_t>(P.W)), v = static_cast<int>(i / static_cast<std::size_t>(P.W));
     const float z = 0.5f + 2.5f * U(rng);
-    P.depth[i] = U(rng) < 0.08f ? 0.0f : z;
+    // A stretch without depth spans whole chunks of lanes.
+    P.depth[i] = U(rng) < 0.08f || (u >= 100 && u < 160) ? 0.0f : z;
     const Eigen::Vector3f nc = Eigen::Vector3f(U(rng) - 0.5f, U(rng) - 0.5f, -1.0f).normalized();
     const bool no_normal = U(rng) < 0.05f;
     for (int k = 0; k < 3; ++k) P.normal[3 * i + static_cast<std::size_t>(k)] = no_normal ? nan : nc[k];
@@ -110,11 +112,10 @@ TEST(FusionAssociationSimd, MatchesTheReferenceOnEveryTarget) {
       int wrong = 0;
       for (std::size_t i = 0; i < ref.size(); ++i) {
         const PixelMatch &a = out[i], &b = ref[i];
-        const bool same = a.valid == b.valid && (!b.valid || (a.best == b.best && a.best_px == b.best_px &&
-                                                               a.best_stable == b.best_stable &&
-                                                               a.best_stable_px == b.best_stable_px &&
-                                                               a.doomed == b.doomed && a.best_d2 == b.best_d2 &&
-                                                               a.best_stable_d2 == b.best_stable_d2));
+        // Invalid pixels too: no match at all.
+        const bool same = a.valid == b.valid && a.best == b.best && a.best_px == b.best_px &&
+                          a.best_stable == b.best_stable && a.best_stable_px == b.best_stable_px &&
+                          a.doomed == b.doomed && a.best_d2 == b.best_d2 && a.best_stable_d2 == b.best_stable_d2;
         if (!same && wrong++ < 3) {
           ADD_FAILURE() << hwy::TargetName(target) << " differs at pixel " << i % static_cast<std::size_t>(P.W) << ","
                         << i / static_cast<std::size_t>(P.W) << ": best " << a.best << " / " << b.best << ", stable "
