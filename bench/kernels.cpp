@@ -83,11 +83,14 @@ BENCHMARK(BM_Preprocess)->Arg(0)->Arg(1)->ArgName("simd")->Unit(benchmark::kMill
 
 void BM_SplatPrediction(benchmark::State& state) {
   auto& f = fixture();
+  map::RenderConfig c = pipeline::MapperConfig{}.render;
+  c.simd = state.range(0) != 0;
+  const map::SplatRenderer renderer(c, f.K, 640, 480);
   for (auto _ : state)
-    benchmark::DoNotOptimize(f.renderer.render(f.surfels, f.pose, map::SurfelFilter::Active, 11, true));
+    benchmark::DoNotOptimize(renderer.render(f.surfels, f.pose, map::SurfelFilter::Active, 11, true));
   state.counters["surfels"] = static_cast<double>(f.surfels.size());
 }
-BENCHMARK(BM_SplatPrediction)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_SplatPrediction)->Arg(0)->Arg(1)->ArgName("simd")->Unit(benchmark::kMillisecond);
 
 void BM_PointIndexMap(benchmark::State& state) {
   auto& f = fixture();

@@ -1,5 +1,8 @@
 #include "instamap/map/splat_renderer.hpp"
 
+#include "instamap/util/simd.hpp"
+#include "splat_kernel.hpp"
+
 #include <cmath>
 #include <algorithm>
 #include <cstring>
@@ -150,7 +153,7 @@ SplatRenderer::SplatRenderer(const RenderConfig& config, const Intrinsics& K, in
   // Each pixel's ray (x, y, 1), divided out once instead of per splatted pixel.
   const float fx = static_cast<float>(K_.fx), fy = static_cast<float>(K_.fy), cx = static_cast<float>(K_.cx),
               cy = static_cast<float>(K_.cy);
-  ray_x_.resize(static_cast<std::size_t>(width));
+  ray_x_.resize(static_cast<std::size_t>(width) + detail::kRayPadding, 0.0f);  // the lanes read past the last column
   ray_y_.resize(static_cast<std::size_t>(height));
   for (int x = 0; x < width; ++x) ray_x_[static_cast<std::size_t>(x)] = (static_cast<float>(x) - cx) / fx;
   for (int y = 0; y < height; ++y) ray_y_[static_cast<std::size_t>(y)] = (static_cast<float>(y) - cy) / fy;
@@ -311,6 +314,7 @@ RenderedModel SplatRenderer::render(const SurfelMap& map, const Pose& T_wc, Surf
               far = static_cast<float>(config_.far);
   const int max_r = config_.max_splat_radius_px;
   const auto n_cand = static_cast<long>(candidates_.size());
+  const bool vectorised = config_.simd && simd::enabled();
 
   const std::uint64_t* zb = drawPerThread<1>(*this, [this](std::size_t b) { return zbuffer(b); },
                                           [&](const std::array<std::uint64_t*, 1>& zs) {
@@ -329,6 +333,10 @@ RenderedModel SplatRenderer::render(const SurfelMap& map, const Pose& T_wc, Surf
       const int u0 = std::max(0, static_cast<int>(std::ceil(u - rp))), u1 = std::min(W - 1, static_cast<int>(std::floor(u + rp)));
       const int v0 = std::max(0, static_cast<int>(std::ceil(v - rp))), v1 = std::min(H - 1, static_cast<int>(std::floor(v + rp)));
       if (nc.dot(pc) >= 0.0f) continue;  // back-facing: rayDiscDepth rejects every pixel
+      if (vectorised) {
+        detail::splatDiscSimd(ray_x_.data(), ray_y_.data(), W, u0, u1, v0, v1, pc.data(), nc.data(), r, i, zt);
+        continue;
+      }
       for (int y = v0; y <= v1; ++y) {
         const float ry = ray_y_[static_cast<std::size_t>(y)];
         for (int x = u0; x <= u1; ++x) {

@@ -2,6 +2,8 @@
 
 #include <omp.h>
 
+#include <hwy/targets.h>
+
 #include "instamap/map/splat_renderer.hpp"
 
 using namespace instamap;
@@ -193,4 +195,39 @@ TEST(SplatRenderer, AnyThreadCountGivesTheSameRenders) {
     EXPECT_EQ(cv::norm(x.two[1], one.two[1], cv::NORM_INF), 0.0) << threads << " threads";
   }
   omp_set_num_threads(threads_before);
+}
+
+TEST(SplatRenderer, SimdDiscsMatchTheReferenceOnEveryTarget) {
+  // Discs of every size, tilt and position, some clipped by the image's
+  // border: the SIMD rows must give the scalar reference's keys bit for bit.
+  SurfelMap m;
+  std::uint32_t h = 99;
+  auto next = [&h] {
+    h = h * 1664525u + 1013904223u;
+    return static_cast<float>(h >> 8) / static_cast<float>(1u << 24);
+  };
+  for (int i = 0; i < 3000; ++i) {
+    Surfel s = facing(next() * 2.4f - 1.2f, next() * 1.8f - 0.9f, 0.4f + 2.0f * next(), 0.002f + 0.05f * next());
+    s.normal = Eigen::Vector3f(1.6f * (next() - 0.5f), 1.6f * (next() - 0.5f), -1.0f).normalized();
+    m.add(s);
+  }
+  RenderConfig scalar_cfg;
+  scalar_cfg.simd = false;
+  const RenderedModel ref = SplatRenderer(scalar_cfg, kK, 100, 80).render(m, Pose::Identity(), SurfelFilter::All, 0, false);
+  ASSERT_GT(cv::countNonZero(ref.index >= 0), 6000);
+  for (const std::int64_t target : hwy::SupportedAndGeneratedTargets()) {
+    hwy::SetSupportedTargetsForTest(target);
+    const RenderedModel out = SplatRenderer(RenderConfig{}, kK, 100, 80).render(m, Pose::Identity(), SurfelFilter::All, 0, false);
+    int differ = 0;
+    for (int v = 0; v < 80; ++v)
+      for (int u = 0; u < 100; ++u) {
+        const int a = out.index.at<int>(v, u), b = ref.index.at<int>(v, u);
+        const float za = out.levels[0].depth.at<float>(v, u), zb = ref.levels[0].depth.at<float>(v, u);
+        if ((a != b || za != zb) && differ++ < 3) {
+          ADD_FAILURE() << hwy::TargetName(target) << " at " << u << "," << v << ": surfel " << a << " / " << b << ", depth " << za << " / " << zb;
+        }
+      }
+    EXPECT_EQ(differ, 0) << hwy::TargetName(target);
+  }
+  hwy::SetSupportedTargetsForTest(0);
 }

@@ -21,6 +21,7 @@ struct RenderConfig {
   double near = 0.2;            ///< metres
   double far = 4.0;             ///< metres; culling distance
   int max_splat_radius_px = 6;  ///< clamp of a disc's projected radius at level 0
+  bool simd = true;             ///< a disc's pixels in SIMD lanes (false: the scalar reference, rayDiscDepth)
 };
 
 enum class SurfelFilter {
@@ -35,12 +36,14 @@ enum class SurfelFilter {
 /// frame, ray (x, y, 1)); negative when the ray misses the disc or the disc
 /// faces away from the camera.
 inline float rayDiscDepth(float x, float y, const Eigen::Vector3f& centre, const Eigen::Vector3f& n, float radius) {
+  // Written out operation by operation, in the order the SIMD splat
+  // (splat_simd.cpp) evaluates it, so that both give the same bits.
   const float nd = n.x() * x + n.y() * y + n.z();
-  const float np = n.dot(centre);
+  const float np = n.x() * centre.x() + n.y() * centre.y() + n.z() * centre.z();
   if (np >= 0.0f || nd > -1e-4f) return -1.0f;  // back-facing or grazing
   const float t = np / nd;
-  const Eigen::Vector3f hit(t * x, t * y, t);
-  return (hit - centre).squaredNorm() <= radius * radius ? t : -1.0f;
+  const float hx = t * x - centre.x(), hy = t * y - centre.y(), hz = t - centre.z();
+  return hx * hx + hy * hy + hz * hz <= radius * radius ? t : -1.0f;
 }
 
 struct ModelLevel {
