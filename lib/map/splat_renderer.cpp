@@ -41,6 +41,8 @@ inline void keepNearest(std::uint64_t& slot, std::uint64_t key) {
   if (key < slot) slot = key;
 }
 
+constexpr int kMaxDrawThreads = 8;
+
 /// Draws with one depth buffer per thread and set, then merges them. In a
 /// parallel region, every thread clears its buffers, calls draw(buffers of
 /// this thread: its set s at [s]) around an orphaned `omp for`, and after a
@@ -53,7 +55,11 @@ std::array<std::uint64_t*, Sets> drawPerThread(const SplatRenderer& r, const std
   const std::size_t pixels = static_cast<std::size_t>(r.width()) * static_cast<std::size_t>(r.height());
   std::vector<std::uint64_t*> all;
   std::size_t T = 1;
-#pragma omp parallel
+  // Each drawing thread has a buffer of its own (2.4 MB per set at 640x480):
+  // at most kMaxDrawThreads of them, so that a many-core machine does not pay
+  // memory and merge passes for speed the scattered writes cannot give.
+  const int team = std::min(omp_get_max_threads(), kMaxDrawThreads);
+#pragma omp parallel num_threads(team)
   {
 #pragma omp single
     {

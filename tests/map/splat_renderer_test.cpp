@@ -185,7 +185,7 @@ TEST(SplatRenderer, AnyThreadCountGivesTheSameRenders) {
   }
   EXPECT_EQ(cv::norm(one.point_index, nearest, cv::NORM_INF), 0.0);
   EXPECT_EQ(cv::norm(one.two[0], nearest, cv::NORM_INF), 0.0);
-  for (const int threads : {2, 3, 5}) {
+  for (const int threads : {2, 3, 5, 12}) {  // 12: more than the 8 drawing threads a render uses
     const Renders x = renderWith(threads);
     EXPECT_EQ(cv::norm(x.splat_index, one.splat_index, cv::NORM_INF), 0.0) << threads << " threads";
     EXPECT_EQ(cv::norm(x.splat_depth, one.splat_depth, cv::NORM_INF), 0.0) << threads << " threads";
