@@ -135,24 +135,8 @@ BENCHMARK(BM_Fusion)->Arg(0)->Arg(1)->ArgName("simd")->Unit(benchmark::kMillisec
 void BM_FusionAssociation(benchmark::State& state) {
   auto& f = fixture();
   const auto index = f.renderer.renderPoints(f.surfels, f.pose, map::SurfelFilter::Active, 11);
-  const preprocess::Level& L0 = f.frame.levels[0];
-  map::AssociationPlanes p;
-  p.depth = f.frame.raw_depth.ptr<float>();
-  p.normal = L0.normal.ptr<float>();
-  p.index = index.index.ptr<std::int32_t>();
-  p.model_depth = index.levels[0].depth.ptr<float>();
-  p.model_confidence = index.confidence.ptr<float>();
-  p.model_normal = index.levels[0].normal.ptr<float>();
-  p.centre = index.centre_px.ptr<float>();
-  p.width = f.frame.raw_depth.cols;
-  p.height = f.frame.raw_depth.rows;
-  const Eigen::Matrix3f R = f.pose.linear().cast<float>();
-  for (int r = 0; r < 3; ++r)
-    for (int k = 0; k < 3; ++k) p.R[3 * r + k] = R(r, k);
-  p.stable_confidence = f.surfels.stableConfidence();
-  p.min_cos_normal = static_cast<float>(std::cos(f.fusion.config().normal_angle_deg * M_PI / 180.0));
-  p.window = static_cast<float>(f.fusion.config().depth_window);
-  p.window_quadratic = static_cast<float>(f.fusion.config().depth_window_quadratic);
+  const map::AssociationPlanes p =
+      map::associationPlanes(f.frame, index, f.pose, f.fusion.config(), f.surfels.stableConfidence());
   std::size_t matched = 0;
   for (auto _ : state) {
     const auto m = map::associateImage(p, state.range(0) != 0);

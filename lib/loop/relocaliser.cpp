@@ -144,8 +144,7 @@ bool Relocaliser::fit(const Features& f, const Keyframe& k, Candidate& c) const 
 }
 
 std::vector<std::optional<Relocaliser::Candidate>> Relocaliser::fitAll(const Features& f,
-                                                                      const std::vector<const Keyframe*>& refs,
-                                                                      const std::vector<FernDatabase::Match>& matches) const {
+                                                                      const std::vector<Reference>& refs) const {
   // Each fit (matching, then PnP RANSAC, ~15 ms on 7-Scenes) is independent
   // of the others and deterministic (OpenCV's RANSAC seeds its own
   // generator), so they run in parallel and their results keep their order.
@@ -156,12 +155,8 @@ std::vector<std::optional<Relocaliser::Candidate>> Relocaliser::fitAll(const Fea
   for (int r = 0; r < n; ++r) {
     const auto R = static_cast<std::size_t>(r);
     try {
-      Candidate c;
-      if (R < matches.size()) {
-        c.keyframe = matches[R].id;
-        c.dissimilarity = matches[R].dissimilarity;
-      }
-      if (fit(f, *refs[R], c)) out[R] = c;
+      Candidate c = refs[R].seed;
+      if (fit(f, *refs[R].keyframe, c)) out[R] = c;
     } catch (...) {
       failed[R] = std::current_exception();
     }
@@ -171,23 +166,29 @@ std::vector<std::optional<Relocaliser::Candidate>> Relocaliser::fitAll(const Fea
   return out;
 }
 
+std::vector<Relocaliser::Reference> Relocaliser::references(const std::vector<FernDatabase::Match>& near) const {
+  std::vector<Reference> refs;
+  for (const auto& m : near) {
+    Reference r{&keyframes_[static_cast<std::size_t>(m.id)], {}};
+    r.seed.keyframe = m.id;
+    r.seed.dissimilarity = m.dissimilarity;
+    refs.push_back(r);
+  }
+  return refs;
+}
+
 std::vector<Relocaliser::Candidate> Relocaliser::candidates(const FernCode& code, const cv::Mat& bgr, const cv::Mat&) {
   std::vector<Candidate> out;
   const Features f = detect(bgr);
   if (f.keypoints.size() < static_cast<std::size_t>(config_.min_pnp_inliers)) return out;
-  const std::vector<FernDatabase::Match> near = ferns_.nearest(code, static_cast<std::size_t>(config_.candidates));
-  std::vector<const Keyframe*> refs;
-  for (const auto& m : near) refs.push_back(&keyframes_[static_cast<std::size_t>(m.id)]);
-  if (last_frame_ >= 0) {
-    if (!last_) last_ = describe(last_bgr_, last_depth_, last_pose_, last_frame_);
-    refs.push_back(&*last_);  // after the keyframes: fitAll takes their ids by position
-  }
-  std::vector<std::optional<Candidate>> fitted = fitAll(f, refs, near);
+  std::vector<Reference> refs;
   if (last_frame_ >= 0) {
     // The latest tracked frame first, as the stable sort below keeps it among equals.
-    std::rotate(fitted.rbegin(), fitted.rbegin() + 1, fitted.rend());
+    if (!last_) last_ = describe(last_bgr_, last_depth_, last_pose_, last_frame_);
+    refs.push_back({&*last_, {}});
   }
-  for (const auto& c : fitted)
+  for (const auto& r : references(ferns_.nearest(code, static_cast<std::size_t>(config_.candidates)))) refs.push_back(r);
+  for (const auto& c : fitAll(f, refs))
     if (c) out.push_back(*c);
   std::stable_sort(out.begin(), out.end(), [](const Candidate& a, const Candidate& b) { return a.pnp_inliers > b.pnp_inliers; });
   return out;
@@ -202,10 +203,8 @@ std::optional<Relocaliser::Candidate> Relocaliser::loopCandidate(const FernCode&
   if (near.empty()) return std::nullopt;
   const Features f = detect(bgr);
   if (f.keypoints.size() < static_cast<std::size_t>(config_.min_pnp_inliers)) return std::nullopt;
-  std::vector<const Keyframe*> refs;
-  for (const auto& m : near) refs.push_back(&keyframes_[static_cast<std::size_t>(m.id)]);
   std::optional<Candidate> best;
-  for (const auto& c : fitAll(f, refs, near))
+  for (const auto& c : fitAll(f, references(near)))
     if (c && (!best || c->pnp_inliers > best->pnp_inliers)) best = c;
   return best;
 }

@@ -30,7 +30,7 @@ PixelMatch associatePixel(const AssociationPlanes& p, int u, int v) {
   const float* nc = p.normal + 3 * pix;
   if (z <= 0.0f || std::isnan(nc[0])) return m;
   m.valid = true;
-  const float win = p.window + p.window_quadratic * z * z;
+  const float win = depthWindow(p.window, p.window_quadratic, z);
   const float* R = p.R;
   const float wx = R[0] * nc[0] + R[1] * nc[1] + R[2] * nc[2], wy = R[3] * nc[0] + R[4] * nc[1] + R[5] * nc[2],
               wz = R[6] * nc[0] + R[7] * nc[1] + R[8] * nc[2];
@@ -73,23 +73,44 @@ PixelMatch associatePixel(const AssociationPlanes& p, int u, int v) {
   return m;
 }
 
-namespace {
-
-/// Row v of pass 1: the lanes where they fit, the reference elsewhere.
-void matchRow(const AssociationPlanes& planes, int v, bool vectorised, detail::MatchRow& row) {
-  const int W = planes.width, H = planes.height;
-  const int n = vectorised && v >= 1 && v < H - 1 ? detail::associateRowSimd(planes, v, row) : 0;
-  for (int u = 0; u < W; ++u) {
-    if (u == 1 && n > 0) u += n;  // [1, 1 + n) came from the lanes
-    if (u < W) row.set(u, associatePixel(planes, u, v));
+AssociationPlanes associationPlanes(const preprocess::FramePyramid& frame, const RenderedModel& index_map, const Pose& T,
+                                    const FusionConfig& config, float stable_confidence) {
+  const preprocess::Level& L0 = frame.levels[0];
+  const int W = frame.raw_depth.cols, H = frame.raw_depth.rows;
+  for (const cv::Mat* m : {&frame.raw_depth, &L0.normal, &index_map.index, &index_map.levels[0].depth,
+                           &index_map.confidence, &index_map.levels[0].normal, &index_map.centre_px}) {
+    if (!m->isContinuous() || m->rows != H || m->cols != W) {
+      throw std::invalid_argument("SurfelFusion::fuse: the frame and the index map must be dense images of one size");
+    }
   }
+  AssociationPlanes p;
+  p.depth = frame.raw_depth.ptr<float>();
+  p.normal = L0.normal.ptr<float>();
+  p.index = index_map.index.ptr<std::int32_t>();
+  p.model_depth = index_map.levels[0].depth.ptr<float>();
+  p.model_confidence = index_map.confidence.ptr<float>();
+  p.model_normal = index_map.levels[0].normal.ptr<float>();
+  p.centre = index_map.centre_px.ptr<float>();
+  p.width = W;
+  p.height = H;
+  const Eigen::Matrix3f R = T.linear().cast<float>();
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) p.R[3 * r + c] = R(r, c);
+  p.stable_confidence = stable_confidence;
+  p.min_cos_normal = static_cast<float>(std::cos(config.normal_angle_deg * M_PI / 180.0));
+  p.window = static_cast<float>(config.depth_window);
+  p.window_quadratic = static_cast<float>(config.depth_window_quadratic);
+  p.free_space_removal = config.free_space_removal;
+  return p;
 }
 
-}  // namespace
+namespace {
 
-std::vector<PixelMatch> associateImage(const AssociationPlanes& planes, bool simd) {
+/// Pass 1 row by row, in parallel: each row's matches (the lanes where they
+/// fit, the reference elsewhere) go to use(v, row) on the thread that made them.
+template <typename Use>
+void matchRows(const AssociationPlanes& planes, bool simd, const Use& use) {
   const int W = planes.width, H = planes.height;
-  std::vector<PixelMatch> out(static_cast<std::size_t>(W) * static_cast<std::size_t>(H));
   const bool vectorised = simd && simd::enabled();
 #pragma omp parallel
   {
@@ -97,10 +118,24 @@ std::vector<PixelMatch> associateImage(const AssociationPlanes& planes, bool sim
     row.resize(W);
 #pragma omp for schedule(static)
     for (int v = 0; v < H; ++v) {
-      matchRow(planes, v, vectorised, row);
-      for (int u = 0; u < W; ++u) out[static_cast<std::size_t>(v) * static_cast<std::size_t>(W) + static_cast<std::size_t>(u)] = row.at(u);
+      const int n = vectorised && v >= 1 && v < H - 1 ? detail::associateRowSimd(planes, v, row) : 0;
+      for (int u = 0; u < W; ++u) {
+        if (u == 1 && n > 0) u += n;  // [1, 1 + n) came from the lanes
+        if (u < W) row.set(u, associatePixel(planes, u, v));
+      }
+      use(v, row);
     }
   }
+}
+
+}  // namespace
+
+std::vector<PixelMatch> associateImage(const AssociationPlanes& planes, bool simd) {
+  const auto W = static_cast<std::size_t>(planes.width);
+  std::vector<PixelMatch> out(W * static_cast<std::size_t>(planes.height));
+  matchRows(planes, simd, [&](int v, const detail::MatchRow& row) {
+    for (std::size_t u = 0; u < W; ++u) out[static_cast<std::size_t>(v) * W + u] = row.at(static_cast<int>(u));
+  });
   return out;
 }
 
@@ -142,7 +177,6 @@ FusionStats SurfelFusion::fuse(SurfelMap& map, const preprocess::FramePyramid& f
   const Eigen::Vector3f t = T.translation().cast<float>();
   const float fx = static_cast<float>(K.fx), fy = static_cast<float>(K.fy), cx = static_cast<float>(K.cx),
               cy = static_cast<float>(K.cy);
-  const float min_cos_normal = static_cast<float>(std::cos(config_.normal_angle_deg * M_PI / 180.0));
   const float merge_factor = static_cast<float>(config_.merge_distance);
 
   // Pass 1: each valid pixel looks for the surfel nearest its ray in a 3x3
@@ -150,67 +184,37 @@ FusionStats SurfelFusion::fuse(SurfelMap& map, const preprocess::FramePyramid& f
   // keeps the pixel nearest its projected centre.
   // The window's surfels are read from the index map's planes (index,
   // depth, normal, confidence, centre), not from the scattered surfel arrays.
-  AssociationPlanes planes;
-  planes.depth = frame.raw_depth.ptr<float>();
-  planes.normal = L0.normal.ptr<float>();
-  planes.index = index_map.index.ptr<std::int32_t>();
-  planes.model_depth = index_map.levels[0].depth.ptr<float>();
-  planes.model_confidence = index_map.confidence.ptr<float>();
-  planes.model_normal = index_map.levels[0].normal.ptr<float>();
-  planes.centre = index_map.centre_px.ptr<float>();
-  planes.width = W;
-  planes.height = H;
-  for (int r = 0; r < 3; ++r)
-    for (int c = 0; c < 3; ++c) planes.R[3 * r + c] = R(r, c);
-  planes.stable_confidence = map.stableConfidence();
-  planes.min_cos_normal = min_cos_normal;
-  planes.window = static_cast<float>(config_.depth_window);
-  planes.window_quadratic = static_cast<float>(config_.depth_window_quadratic);
-  planes.free_space_removal = config_.free_space_removal;
-  for (const cv::Mat* m : {&frame.raw_depth, &L0.normal, &index_map.index, &index_map.levels[0].depth,
-                           &index_map.confidence, &index_map.levels[0].normal, &index_map.centre_px}) {
-    if (!m->isContinuous() || m->rows != H || m->cols != W) {
-      throw std::invalid_argument("SurfelFusion::fuse: the frame and the index map must be dense images of one size");
-    }
-  }
-  const bool vectorised = config_.simd && simd::enabled();
-#pragma omp parallel
-  {
-    detail::MatchRow row;
-    row.resize(W);
-#pragma omp for schedule(static)
-    for (int v = 0; v < H; ++v) {
-      matchRow(planes, v, vectorised, row);
-      for (int u = 0; u < W; ++u) {
-        const auto U = static_cast<std::size_t>(u);
-        if (!row.valid[U]) continue;
-        const std::size_t pix = static_cast<std::size_t>(v * W + u);
-        if (row.doomed[U] >= 0) doomed_[pix] = row.doomed[U];
-        const std::int64_t best = row.best[U], best_stable = row.best_stable[U];
-        if (best < 0) continue;  // no surfel for this pixel: a new one (pass 3)
-        std::int64_t target = best;
-        int target_px = row.best_px[U];
-        const auto B = static_cast<std::size_t>(best);
-        if (config_.merge_redundant && best_stable >= 0 && best_stable != best && !map.isStable(B)) {
-          // An unstable surfel coinciding with a stable one is redundant.
-          const auto S = static_cast<std::size_t>(best_stable);
-          if ((map.position[S] - map.position[B]).norm() < merge_factor * map.radius[S]) {
-            merged_[pix] = row.best_px[U];
-            target = best_stable;
-            target_px = row.best_stable_px[U];
-          }
-        }
-        candidate_[pix] = target;
-        target_px_[pix] = target_px;
-        const float d2 = target == best ? row.best_d2[U] : row.best_stable_d2[U];
-        const std::uint64_t key = packOwner(d2, static_cast<std::uint32_t>(pix));
-        std::atomic<std::uint64_t>& slot = owner[static_cast<std::size_t>(target_px)];
-        std::uint64_t cur = slot.load(std::memory_order_relaxed);
-        while (key < cur && !slot.compare_exchange_weak(cur, key, std::memory_order_relaxed)) {
+  const AssociationPlanes planes = associationPlanes(frame, index_map, T, config_, map.stableConfidence());
+  matchRows(planes, config_.simd, [&](int v, const detail::MatchRow& row) {
+    for (int u = 0; u < W; ++u) {
+      const auto U = static_cast<std::size_t>(u);
+      if (!row.valid[U]) continue;
+      const std::size_t pix = static_cast<std::size_t>(v * W + u);
+      if (row.doomed[U] >= 0) doomed_[pix] = row.doomed[U];
+      const std::int64_t best = row.best[U], best_stable = row.best_stable[U];
+      if (best < 0) continue;  // no surfel for this pixel: a new one (pass 3)
+      std::int64_t target = best;
+      int target_px = row.best_px[U];
+      const auto B = static_cast<std::size_t>(best);
+      if (config_.merge_redundant && best_stable >= 0 && best_stable != best && !map.isStable(B)) {
+        // An unstable surfel coinciding with a stable one is redundant.
+        const auto S = static_cast<std::size_t>(best_stable);
+        if ((map.position[S] - map.position[B]).norm() < merge_factor * map.radius[S]) {
+          merged_[pix] = row.best_px[U];
+          target = best_stable;
+          target_px = row.best_stable_px[U];
         }
       }
+      candidate_[pix] = target;
+      target_px_[pix] = target_px;
+      const float d2 = target == best ? row.best_d2[U] : row.best_stable_d2[U];
+      const std::uint64_t key = packOwner(d2, static_cast<std::uint32_t>(pix));
+      std::atomic<std::uint64_t>& slot = owner[static_cast<std::size_t>(target_px)];
+      std::uint64_t cur = slot.load(std::memory_order_relaxed);
+      while (key < cur && !slot.compare_exchange_weak(cur, key, std::memory_order_relaxed)) {
+      }
     }
-  }
+  });
 
   // Pass 2: owners update their surfel (each surfel once: no races); other
   // proposing pixels are covered by it and add nothing.

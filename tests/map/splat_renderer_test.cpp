@@ -25,6 +25,25 @@ Surfel facing(float x, float y, float z, float r, int instance = 0) {
   return s;
 }
 
+/// n discs at random: centres uniform in [-x, x] x [-y, y] x [z0, z0 + dz],
+/// radii in [r0, r0 + dr], normals tilted up to tilt / 2 per axis from facing
+/// the camera (a fixed linear congruential sequence, so runs repeat). Every
+/// `unstable_every`-th is unstable (0: none).
+void addRandomDiscs(SurfelMap& m, std::uint32_t seed, int n, float x, float y, float z0, float dz, float r0, float dr,
+                    float tilt, int unstable_every = 0) {
+  std::uint32_t h = seed;
+  auto next = [&h] {
+    h = h * 1664525u + 1013904223u;
+    return static_cast<float>(h >> 8) / static_cast<float>(1u << 24);
+  };
+  for (int i = 0; i < n; ++i) {
+    Surfel s = facing(next() * 2.0f * x - x, next() * 2.0f * y - y, z0 + dz * next(), r0 + dr * next());
+    s.normal = Eigen::Vector3f(tilt * (next() - 0.5f), tilt * (next() - 0.5f), -1.0f).normalized();
+    const auto k = m.add(s);
+    if (unstable_every > 0 && i % unstable_every == 0) m.confidence[static_cast<std::size_t>(k)] = 1.0f;
+  }
+}
+
 }  // namespace
 
 TEST(SplatRenderer, RayDiscDepth) {
@@ -136,17 +155,7 @@ TEST(SplatRenderer, AnyThreadCountGivesTheSameRenders) {
   // drew, nor on which surfels each drew. Many overlapping discs and points
   // at nearby depths, more than one work chunk per thread.
   SurfelMap m;
-  std::uint32_t h = 12345;
-  auto next = [&h] {
-    h = h * 1664525u + 1013904223u;
-    return static_cast<float>(h >> 8) / static_cast<float>(1u << 24);
-  };
-  for (int i = 0; i < 30000; ++i) {
-    Surfel s = facing(next() * 1.6f - 0.8f, next() * 1.2f - 0.6f, 1.5f + 0.5f * next(), 0.004f + 0.01f * next());
-    s.normal = Eigen::Vector3f(0.3f * (next() - 0.5f), 0.3f * (next() - 0.5f), -1.0f).normalized();
-    const auto k = m.add(s);
-    if (i % 4 == 0) m.confidence[static_cast<std::size_t>(k)] = 1.0f;  // some unstable
-  }
+  addRandomDiscs(m, 12345, 30000, 0.8f, 0.6f, 1.5f, 0.5f, 0.004f, 0.01f, 0.3f, 4);  // a quarter unstable
   SplatRenderer r(RenderConfig{}, kK, 100, 80);
   const int threads_before = omp_get_max_threads();
   struct Renders {
@@ -201,16 +210,7 @@ TEST(SplatRenderer, SimdDiscsMatchTheReferenceOnEveryTarget) {
   // Discs of every size, tilt and position, some clipped by the image's
   // border: the SIMD rows must give the scalar reference's keys bit for bit.
   SurfelMap m;
-  std::uint32_t h = 99;
-  auto next = [&h] {
-    h = h * 1664525u + 1013904223u;
-    return static_cast<float>(h >> 8) / static_cast<float>(1u << 24);
-  };
-  for (int i = 0; i < 3000; ++i) {
-    Surfel s = facing(next() * 2.4f - 1.2f, next() * 1.8f - 0.9f, 0.4f + 2.0f * next(), 0.002f + 0.05f * next());
-    s.normal = Eigen::Vector3f(1.6f * (next() - 0.5f), 1.6f * (next() - 0.5f), -1.0f).normalized();
-    m.add(s);
-  }
+  addRandomDiscs(m, 99, 3000, 1.2f, 0.9f, 0.4f, 2.0f, 0.002f, 0.05f, 1.6f);
   RenderConfig scalar_cfg;
   scalar_cfg.simd = false;
   const RenderedModel ref = SplatRenderer(scalar_cfg, kK, 100, 80).render(m, Pose::Identity(), SurfelFilter::All, 0, false);

@@ -170,10 +170,16 @@ private:
   Keyframe describe(const cv::Mat& bgr, const cv::Mat& depth, const Pose& camera_to_world, int frame) const;
   /// A PnP pose of the query features from a keyframe's, if enough agree.
   bool fit(const Features& query, const Keyframe& k, Candidate& out) const;
-  /// fit() against each of `refs`, in parallel; the i-th result takes the id
-  /// and dissimilarity of matches[i] when there is one.
-  std::vector<std::optional<Candidate>> fitAll(const Features& query, const std::vector<const Keyframe*>& refs,
-                                               const std::vector<FernDatabase::Match>& matches) const;
+  /// A view to fit a lost frame's features to, and the candidate it gives
+  /// (its id and dissimilarity) before the fit fills in the pose.
+  struct Reference {
+    const Keyframe* keyframe;
+    Candidate seed;
+  };
+  /// The keyframes of fern matches as references.
+  std::vector<Reference> references(const std::vector<FernDatabase::Match>& near) const;
+  /// fit() against each reference, in parallel, the results in their order.
+  std::vector<std::optional<Candidate>> fitAll(const Features& query, const std::vector<Reference>& refs) const;
   RelocalisationConfig config_;
   Intrinsics K_;
   FernDatabase ferns_;

@@ -70,11 +70,9 @@ inline float surfelRadius(float z, float f, float cos_incidence, float min_cos, 
   return std::min(r, max_radius);
 }
 
-/// Association window (metres) at depth z.
-inline float depthWindow(const FusionConfig& c, float z) {
-  const double zd = z;
-  return static_cast<float>(c.depth_window + c.depth_window_quadratic * zd * zd);
-}
+/// Association window (metres) at depth z: window + quadratic z^2, in float
+/// (the SIMD association evaluates the same operations in lanes).
+inline float depthWindow(float window, float quadratic, float z) { return window + quadratic * z * z; }
 
 /// One observation of instance `observed` (non-zero) for a surfel holding
 /// `label` with `votes` support (Boyer-Moore majority vote): agreement adds
@@ -121,6 +119,11 @@ struct PixelMatch {
   std::int32_t doomed = -1;
   float best_d2 = 1e30f, best_stable_d2 = 1e30f;       ///< squared pixel distances of their centres
 };
+/// Pass 1's input: the planes of a frame and of its point index map (both at
+/// camera-to-world pose T) with fusion's thresholds. Throws
+/// std::invalid_argument unless the planes are dense and of one size.
+AssociationPlanes associationPlanes(const preprocess::FramePyramid& frame, const RenderedModel& index_map, const Pose& T,
+                                    const FusionConfig& config, float stable_confidence);
 /// The scalar reference (the SIMD lanes give the same).
 PixelMatch associatePixel(const AssociationPlanes& planes, int u, int v);
 /// associatePixel for every pixel (row-major), in SIMD lanes where `simd` is
