@@ -51,6 +51,7 @@ add_library(instamap
   tracking/rgb_weight.cpp
   tracking/rgb_features.cpp
   tracking/motion_model.cpp
+  tracking/free_space.cpp
   learn/logistic_regression.cpp
   pipeline/config.cpp
   pipeline/mapper.cpp

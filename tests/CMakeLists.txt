@@ -30,7 +30,7 @@ target_link_libraries(test_preprocess PRIVATE hwy::hwy)  # runs the SIMD kernels
 instamap_test(test_map LABELS unit SOURCES map/surfel_map_test.cpp map/splat_renderer_test.cpp map/surfel_fusion_test.cpp map/fusion_association_simd_test.cpp)
 target_link_libraries(test_map PRIVATE hwy::hwy)  # runs the SIMD kernels on every target
 instamap_test(test_tracking LABELS unit SOURCES tracking/residuals_test.cpp tracking/joint_tracker_test.cpp
-  tracking/rgb_weight_test.cpp tracking/simd_kernels_test.cpp tracking/motion_model_test.cpp learn/logistic_regression_test.cpp)
+  tracking/rgb_weight_test.cpp tracking/simd_kernels_test.cpp tracking/motion_model_test.cpp tracking/free_space_test.cpp learn/logistic_regression_test.cpp)
 target_link_libraries(test_tracking PRIVATE hwy::hwy)  # runs the SIMD kernels on every target
 instamap_test(test_semantics LABELS unit SOURCES
   semantics/instance_association_test.cpp semantics/instance_table_test.cpp semantics/instance_extent_test.cpp semantics/geometric_outline_test.cpp semantics/instance_fusion_test.cpp
@@ -40,12 +40,6 @@ instamap_test(test_pipeline LABELS unit SOURCES pipeline/mapper_test.cpp)
 # The mapper's tests once more on the scalar reference kernels (INSTAMAP_SIMD=scalar, util/simd.hpp).
 add_test(NAME simd.scalar_reference_mapper COMMAND test_pipeline)
 set_tests_properties(simd.scalar_reference_mapper PROPERTIES ENVIRONMENT INSTAMAP_SIMD=scalar LABELS unit)
-# KNOWN DEFECT (issue 12, 2026-12-15, docs/loop.md): without timestamps, under the
-# sanitizer build (-O1) with the AVX3 kernels, the first frame after a 45-frame gap
-# passes the lost-frame test at a wrong pose. That one test
-# (Relocalisation.TrackingResumesAfter45MissingFramesWithoutTimestamps) maps on the
-# scalar reference kernels (tracker.simd, preprocess.simd false) in that build; with
-# timestamps the gap is found from them.
 instamap_test(test_loop LABELS unit SOURCES loop/relocalisation_test.cpp)
 instamap_test(test_loop_closure LABELS unit SOURCES loop/deformation_graph_test.cpp loop/loop_closure_test.cpp)
 target_link_libraries(test_loop_closure PRIVATE Ceres::ceres)  # ceres::Jet for the derivative check

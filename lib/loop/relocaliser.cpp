@@ -27,16 +27,19 @@ void TrackingHistory::add(const tracking::TrackResult& r, std::size_t valid_pixe
   rmse_.push_back(r.icp_rmse);
   inliers_.push_back(valid_pixels ? static_cast<double>(r.icp_inliers) / static_cast<double>(valid_pixels) : 0.0);
   rgb_.push_back(r.rgb_rmse);
+  behind_.push_back(r.behind_model);
   if (rmse_.size() > static_cast<std::size_t>(frames_)) {
     rmse_.erase(rmse_.begin());
     inliers_.erase(inliers_.begin());
     rgb_.erase(rgb_.begin());
+    behind_.erase(behind_.begin());
   }
 }
 
 double TrackingHistory::medianRmse() const { return ready() ? median(rmse_) : 0.0; }
 double TrackingHistory::medianInlierFraction() const { return ready() ? median(inliers_) : 0.0; }
 double TrackingHistory::medianRgbRmse() const { return ready() ? median(rgb_) : 0.0; }
+double TrackingHistory::medianBehindModel() const { return ready() ? median(behind_) : 0.0; }
 
 std::string registrationProblem(const tracking::TrackResult& r, std::size_t valid_pixels, const TrackingHistory& recent,
                                 const RelocalisationConfig& c, bool relocalising) {
@@ -46,14 +49,24 @@ std::string registrationProblem(const tracking::TrackResult& r, std::size_t vali
   const double fraction = valid_pixels ? static_cast<double>(r.icp_inliers) / static_cast<double>(valid_pixels) : 0.0;
   const bool few = fraction < (relocalising ? c.min_registration_inlier_ratio : c.min_inlier_ratio) * recent.medianInlierFraction();
   const bool far = r.icp_rmse > (relocalising ? c.max_rmse_ratio : c.lost_rmse_ratio) * recent.medianRmse();
-  // A registration must pass both; a tracked frame fails only on both
-  // together (the view changing alone moves one of them).
+  // Live points behind the surfaces the map holds along their rays: the
+  // sensor cannot have seen through them, so the pose is off (free_space.hpp).
+  // Tracked frames only: a registration renders the whole stable map, whose
+  // inactive surfaces hide more than the active ones the recent frames were
+  // compared with (5-6 % behind at a right registration after a gap, against
+  // 1 % for the tracked frames before it, on the synthetic scene).
+  const bool behind = !relocalising &&
+                      r.behind_model > std::max(c.min_behind_model, c.max_behind_ratio * recent.medianBehindModel());
   const bool dark = recent.medianRgbRmse() > 0.0 && r.rgb_rmse > c.max_rgb_ratio * recent.medianRgbRmse();
-  // A registration must pass all three; a tracked frame is lost when its
-  // geometry disagrees and one of the others fails too.
-  if (relocalising ? (few || far || dark) : (far && (few || dark))) {
-    return "ICP residual " + detail::shortNumber(r.icp_rmse) + " m, pairs " + detail::shortNumber(fraction) + " of the pixels, photometric residual " +
-           detail::shortNumber(r.rgb_rmse) + ", against " + detail::shortNumber(recent.medianRmse()) + " m, " + detail::shortNumber(recent.medianInlierFraction()) + " and " +
+  // A registration must pass the other three; a tracked frame is lost when its
+  // geometry disagrees (the residual or the points behind the model) and
+  // its pairs or its photometric residual fail too: the light changing
+  // raises the photometric residual alone, new surfaces lower the pairs alone.
+  if (relocalising ? (few || far || behind || dark) : ((far || behind) && (few || dark))) {
+    return "ICP residual " + detail::shortNumber(r.icp_rmse) + " m, pairs " + detail::shortNumber(fraction) + " of the pixels, " +
+           detail::shortNumber(r.behind_model) + " of the points behind the model, photometric residual " +
+           detail::shortNumber(r.rgb_rmse) + ", against " + detail::shortNumber(recent.medianRmse()) + " m, " +
+           detail::shortNumber(recent.medianInlierFraction()) + ", " + detail::shortNumber(recent.medianBehindModel()) + " and " +
            detail::shortNumber(recent.medianRgbRmse()) + " over the last tracked frames";
   }
   return "";

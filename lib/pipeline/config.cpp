@@ -84,6 +84,9 @@ void visitAll(Visitor& v, MapperConfig& c) {
   v.field("max_rotation_deg", t.max_rotation_deg, "degrees per frame; larger steps mark the frame lost", {0, 180, true});
   v.field("convergence", t.convergence, "a level stops when |xi| falls below this", {0, 1});
   v.field("simd", t.simd, "SIMD Gauss-Newton rows in float lanes, summed in double (false: the double reference)");
+  v.field("behind_margin", t.behind_margin,
+          "free-space check of the result: a live point lies behind the model when farther than the model's depth by this "
+          "fraction of it (level 1)", {0, 1});
 
   v.section("fusion");
   auto& f = c.fusion;
@@ -202,14 +205,20 @@ void visitAll(Visitor& v, MapperConfig& c) {
   v.field("match_ratio", rl.match_ratio, "ratio test of feature matches (best / second best distance)", {0, 1, true});
   v.field("min_pnp_inliers", rl.min_pnp_inliers, "matches that must agree with a PnP pose for it to be tried", {6, 10000});
   v.field("pnp_reprojection_px", rl.pnp_reprojection_px, "PnP RANSAC inlier threshold (pixels)", {0, 100, true});
-  v.field("history", rl.history, "acceptance: tracked frames whose medians (ICP residual, share of ICP pairs, photometric residual) are the reference", {3, 10000});
+  v.field("history", rl.history, "acceptance: tracked frames whose medians (ICP residual, share of ICP pairs, share behind the model, photometric "
+          "residual) are the reference", {3, 10000});
   v.field("max_rmse_ratio", rl.max_rmse_ratio, "acceptance of a registration: largest ICP RMSE over the reference's", {1, 100});
   v.field("lost_rmse_ratio", rl.lost_rmse_ratio,
-          "a tracked frame whose ICP RMSE exceeds this times the reference's, with too few pairs or too large a "
-          "photometric residual, is lost", {1, 100});
+          "a tracked frame whose ICP RMSE exceeds this times the reference's (or with too many points behind the model), "
+          "with too few pairs or too large a photometric residual, is lost", {1, 100});
   v.field("max_rgb_ratio", rl.max_rgb_ratio,
           "acceptance: largest photometric RMSE over the reference's (see lost_rmse_ratio for tracked frames)",
           {1, 100});
+  v.field("max_behind_ratio", rl.max_behind_ratio,
+          "a tracked frame with a share of live points behind the model above this times the reference's (and above "
+          "min_behind_model) disagrees in its geometry (see lost_rmse_ratio)", {1, 100});
+  v.field("min_behind_model", rl.min_behind_model,
+          "a tracked frame's share of live points behind the model up to this always passes", {0, 1});
   v.field("min_inlier_ratio", rl.min_inlier_ratio,
           "smallest share of ICP pairs over the reference's for a tracked frame (see lost_rmse_ratio)",
           {0, 1});

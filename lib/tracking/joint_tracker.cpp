@@ -218,6 +218,12 @@ TrackResult JointTracker::track(const preprocess::FramePyramid& live, const map:
     res.reason = "implausible jump";
   }
   res.pose = res.lost ? guess : T;
+  if (!res.lost) {
+    constexpr std::size_t kLevel = 1;
+    res.behind_model = countBehindModel(live.levels[kLevel], model.levels[kLevel], model.pose, T,
+                                        static_cast<float>(config_.behind_margin))
+                           .fraction();
+  }
   return res;
 }
 

@@ -185,6 +185,37 @@ TEST(Acceptance, ComparesARegistrationWithTheRecentFrames) {
   light.icp_rmse = 0.0042;
   EXPECT_EQ(loop::registrationProblem(light, 100000, recent, cfg, false), "");
   EXPECT_NE(loop::registrationProblem(light, 100000, recent, cfg, true), "");
+  // The defect of docs/loop.md: after an unannounced gap the tracker settles
+  // at a wrong pose whose ICP residual stays near the recent frames' while
+  // its pairs fall and its photometric residual rises. Its points lie behind
+  // the surfaces the map holds along their rays, which the light changing
+  // does not do: it is lost (a registration is refused on its pairs and
+  // photometric residual already).
+  good.behind_model = 0.006;
+  loop::TrackingHistory seen(cfg.history);
+  for (int i = 0; i < 10; ++i) seen.add(good, 100000);
+  EXPECT_NEAR(seen.medianBehindModel(), 0.006, 1e-12);
+  tracking::TrackResult unannounced = good;
+  unannounced.icp_rmse = 0.0044;
+  unannounced.icp_inliers = 25000;
+  unannounced.rgb_rmse = 0.11;
+  EXPECT_EQ(loop::registrationProblem(unannounced, 100000, seen, cfg, false), "");  // the geometry alone says nothing
+  unannounced.behind_model = 0.13;
+  EXPECT_NE(loop::registrationProblem(unannounced, 100000, seen, cfg, false).find("behind the model"), std::string::npos);
+  tracking::TrackResult light_behind = light;  // the light changing keeps the points where they were
+  light_behind.behind_model = 0.008;
+  EXPECT_EQ(loop::registrationProblem(light_behind, 100000, seen, cfg, false), "");
+  // Below the floor, or within the ratio of the recent frames', points behind count for nothing.
+  unannounced.behind_model = 0.04;  // above 4x the recent 0.006 but under the 0.05 floor
+  EXPECT_EQ(loop::registrationProblem(unannounced, 100000, seen, cfg, false), "");
+  tracking::TrackResult cluttered = good;  // a scene where 3 % lie behind as a rule
+  cluttered.behind_model = 0.03;
+  loop::TrackingHistory busy(cfg.history);
+  for (int i = 0; i < 10; ++i) busy.add(cluttered, 100000);
+  unannounced.behind_model = 0.1;  // 3.3x theirs: within the ratio
+  EXPECT_EQ(loop::registrationProblem(unannounced, 100000, busy, cfg, false), "");
+  unannounced.behind_model = 0.13;  // 4.3x
+  EXPECT_NE(loop::registrationProblem(unannounced, 100000, busy, cfg, false), "");
   tracking::TrackResult lost = good;
   lost.lost = true;
   lost.reason = "too few ICP inliers";
@@ -286,24 +317,22 @@ TEST(Relocalisation, TrackingResumesAfter45MissingFrames) {
 }
 
 /// The same without timestamps (a library user who passes none): the
-/// acceptance test alone must find the frames after the gap lost. KNOWN
-/// DEFECT (docs/loop.md): under the sanitizer build with the AVX3 kernels the
-/// first frame after the gap passes as tracked; that build runs this test on
-/// the scalar reference (tests/CMakeLists.txt).
+/// acceptance test alone must find the frames after the gap lost, on the
+/// dispatched kernels and on the scalar reference. Until the free-space check
+/// (tracking/free_space.hpp), the sanitizer build with the AVX3 kernels let
+/// the first frame after the gap pass as tracked at a wrong pose (docs/loop.md).
 TEST(Relocalisation, TrackingResumesAfter45MissingFramesWithoutTimestamps) {
-#if defined(__SANITIZE_ADDRESS__)
-  constexpr bool kScalar = true;  // the known defect above
-#else
-  constexpr bool kScalar = false;
-#endif
   test::TempDir tmp;
   test::makeSmallSequence(tmp / "seq", 80, 320, 240);
   const auto seq = io::Sequence::open(tmp / "seq");
   const Trajectory gt = io::readTrajectory(tmp / "seq" / "groundtruth.txt");
   const std::size_t gap_first = 25, gap = 45;
-  const auto results = mapWithGap(seq, gap_first, gap, true, false, kScalar);
-  for (const auto& [i, r] : results) EXPECT_EQ(r.time_gap, 0.0) << "frame " << i;
-  expectResumedAccurately(results, gt, gap_first + gap);
+  for (const bool scalar : {false, true}) {
+    SCOPED_TRACE(scalar ? "scalar reference kernels" : "dispatched kernels");
+    const auto results = mapWithGap(seq, gap_first, gap, true, false, scalar);
+    for (const auto& [i, r] : results) EXPECT_EQ(r.time_gap, 0.0) << "frame " << i;
+    expectResumedAccurately(results, gt, gap_first + gap);
+  }
 }
 
 }  // namespace

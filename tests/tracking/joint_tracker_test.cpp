@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <Eigen/Eigenvalues>
 
 #include "instamap/core/se3.hpp"
@@ -75,6 +77,30 @@ TEST_P(JointTrackerConverges, RecoversTheTruePose) {
 }
 
 INSTANTIATE_TEST_SUITE_P(IcpAndJoint, JointTrackerConverges, ::testing::Values(0.0, 0.01));
+
+/// The free-space check of the result (free_space.hpp) on a rendered map:
+/// at the true pose few live points lie behind the model; with the camera
+/// taken for 10 cm nearer the scene than it is, those beyond the margin (5 %
+/// of their depth) do, well above what the lost-frame test allows by default
+/// (4x the recent share and at least 5 %); taken for farther away, they lie
+/// in front, not behind.
+TEST(JointTracker, ReportsTheLivePointsBehindTheModel) {
+  Scenario s(3.0);
+  const auto model = s.renderer.render(s.surfels, s.last, map::SurfelFilter::StableActive, 24, true);
+  const tracking::JointTracker tracker;
+  const auto r = tracker.track(s.frame, model, s.last, 0.01);
+  ASSERT_FALSE(r.lost) << r.reason;
+  const float margin = static_cast<float>(tracker.config().behind_margin);
+  const auto at = [&](const Pose& p) { return tracking::countBehindModel(s.frame.levels[1], model.levels[1], model.pose, p, margin); };
+  EXPECT_DOUBLE_EQ(r.behind_model, at(r.pose).fraction());
+  EXPECT_GT(at(s.target).compared, 5000u);  // of the 160x120 pixels of level 1
+  EXPECT_LT(at(s.target).fraction(), 0.02);
+  Pose nearer = s.target, farther = s.target;
+  nearer.translation() += 0.1 * s.target.linear().col(2);  // 10 cm along the viewing direction
+  farther.translation() -= 0.1 * s.target.linear().col(2);
+  EXPECT_GT(at(nearer).fraction(), std::max(0.05, 4.0 * at(s.target).fraction()));
+  EXPECT_LT(at(farther).fraction(), 0.02);
+}
 
 TEST(JointTracker, EmptyModelIsLostAndKeepsTheGuess) {
   Scenario s(1.0);

@@ -49,6 +49,12 @@ struct RelocalisationConfig {
   /// reference's and its pairs or its photometric residual fail too, [1, 100].
   double lost_rmse_ratio = 1.25;
   double max_rgb_ratio = 1.5;               ///< of the reference photometric RMSE, [1, 100]
+  /// The share of live points behind the model surface along their rays
+  /// (TrackResult::behind_model) that counts as the geometry disagreeing:
+  /// above max_behind_ratio of the reference's and above min_behind_model
+  /// (tracked frames only).
+  double max_behind_ratio = 4.0;            ///< of the reference share behind the model, [1, 100]
+  double min_behind_model = 0.05;           ///< share behind the model always allowed, [0, 1]
   double min_inlier_ratio = 0.75;           ///< of the reference share of ICP pairs, [0, 1]
   /// A registration's share of ICP pairs may be lower (after a gap the view
   /// holds surfaces the map does not have yet), [0, 1].
@@ -71,11 +77,12 @@ public:
   double medianRmse() const;
   double medianInlierFraction() const;
   double medianRgbRmse() const;
+  double medianBehindModel() const;
   bool ready() const { return rmse_.size() >= 3; }
 
 private:
   int frames_;
-  std::vector<double> rmse_, inliers_, rgb_;  // oldest first
+  std::vector<double> rmse_, inliers_, rgb_, behind_;  // oldest first
 };
 
 struct Keyframe {
@@ -90,11 +97,12 @@ struct Keyframe {
 /// the recent frames: a registration needs its ICP residual, its share of ICP
 /// pairs over the pixels with depth (`valid_pixels`) and its photometric
 /// residual all within their ratios, and its ICP residual under the absolute
-/// cap; a tracked frame is lost when its ICP residual exceeds lost_rmse_ratio
-/// of the recent frames' and its pairs or photometric residual fail too (the
-/// geometry must disagree: the light changing raises the photometric residual
-/// alone, new surfaces lower the pairs alone). With no history yet only the
-/// tracker's own tests and the cap apply.
+/// cap; a tracked frame is lost when its
+/// geometry disagrees (ICP residual above lost_rmse_ratio of the recent
+/// frames', or too many points behind the model) and its pairs or
+/// photometric residual fail too (the light changing raises the photometric
+/// residual alone, new surfaces lower the pairs alone). With no history yet
+/// only the tracker's own tests and the cap apply.
 std::string registrationProblem(const tracking::TrackResult& r, std::size_t valid_pixels, const TrackingHistory& recent,
                                 const RelocalisationConfig& c, bool relocalising);
 

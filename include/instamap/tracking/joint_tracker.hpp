@@ -8,6 +8,7 @@
 #include "instamap/core/pose.hpp"
 #include "instamap/map/splat_renderer.hpp"
 #include "instamap/preprocess/frame_preprocessor.hpp"
+#include "instamap/tracking/free_space.hpp"
 
 namespace instamap::tracking {
 
@@ -24,6 +25,10 @@ struct TrackerConfig {
   double max_rotation_deg = 20.0;    ///< degrees per frame, else lost
   double convergence = 1e-4;         ///< |xi| below which a level stops early (0.1 mm / 0.006 deg)
   bool simd = true;                  ///< Gauss-Newton rows in SIMD float lanes summed in double (false: the double reference)
+  /// Free-space check of the result (free_space.hpp) at pyramid level 1: a
+  /// live point counts as behind the model when farther than this fraction
+  /// of the model's depth, [0, 1].
+  double behind_margin = 0.05;
 };
 
 struct TrackResult {
@@ -33,6 +38,9 @@ struct TrackResult {
   int iterations = 0;
   std::size_t icp_inliers = 0, rgb_inliers = 0;
   double icp_rmse = 0.0, rgb_rmse = 0.0;
+  /// Share of the live points (pyramid level 1) that lie behind the model
+  /// surface along their ray at the resulting pose (countBehindModel), [0, 1].
+  double behind_model = 0.0;
   /// The last finest-level Gauss-Newton matrix sum w J^T J (twist order:
   /// translation, rotation): how well the data pin each direction down.
   Eigen::Matrix<double, 6, 6> information = Eigen::Matrix<double, 6, 6>::Zero();
