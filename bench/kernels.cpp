@@ -94,9 +94,13 @@ BENCHMARK(BM_SplatPrediction)->Arg(0)->Arg(1)->ArgName("simd")->Unit(benchmark::
 
 void BM_PointIndexMap(benchmark::State& state) {
   auto& f = fixture();
-  for (auto _ : state) benchmark::DoNotOptimize(f.renderer.renderPoints(f.surfels, f.pose, map::SurfelFilter::Active, 11));
+  map::RenderConfig c = pipeline::MapperConfig{}.render;
+  c.simd = state.range(0) != 0;  // the centres' projection in SIMD lanes
+  const map::SplatRenderer renderer(c, f.K, 640, 480);
+  for (auto _ : state) benchmark::DoNotOptimize(renderer.renderPoints(f.surfels, f.pose, map::SurfelFilter::Active, 11));
+  state.counters["surfels"] = static_cast<double>(f.surfels.size());
 }
-BENCHMARK(BM_PointIndexMap)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PointIndexMap)->Arg(0)->Arg(1)->ArgName("simd")->Unit(benchmark::kMillisecond);
 
 void BM_GaussNewtonIterationLevel0(benchmark::State& state) {
   auto& f = fixture();

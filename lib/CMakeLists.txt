@@ -76,6 +76,7 @@ add_library(instamap
   preprocess/bilateral_simd.cpp
   map/fusion_association_simd.cpp
   map/splat_simd.cpp
+  map/point_projection_simd.cpp
   report/map_views.cpp
   report/view_page.cpp
   loop/fern_database.cpp
@@ -112,7 +113,7 @@ set_source_files_properties(eval/reconstruction_error.cpp PROPERTIES COMPILE_OPT
 # multiply and an add into one FMA (which the AVX2/AVX-512 variants and
 # -march=native builds would otherwise do), both give the same bits on every
 # CPU, and the tests compare them exactly.
-set_source_files_properties(map/splat_simd.cpp map/fusion_association_simd.cpp map/splat_renderer.cpp
+set_source_files_properties(map/splat_simd.cpp map/point_projection_simd.cpp map/fusion_association_simd.cpp map/splat_renderer.cpp
                             map/surfel_fusion.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
 set_target_properties(instamap PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
 # Clang 14 crashes (X86 instruction selection in the AVX3 variant) compiling the

@@ -1,6 +1,7 @@
 #include "instamap/map/splat_renderer.hpp"
 
 #include "instamap/util/simd.hpp"
+#include "point_projection_kernel.hpp"
 #include "splat_kernel.hpp"
 
 #include <cmath>
@@ -104,35 +105,65 @@ bool passes(const SurfelMap& map, std::size_t i, SurfelFilter filter, int now) {
   return true;
 }
 
-/// The point index map's rule (renderPoints, renderPointIndices): a surfel
-/// goes to the one pixel its centre projects nearest to, when it lies between
-/// the near and far planes and faces the camera; the z-buffer key packs the
-/// centre's depth over the surfel's index.
-struct PointProjector {
-  Eigen::Matrix3f Rcw;
-  Eigen::Vector3f tcw;
-  float fx, fy, cx, cy, near, far;
-  int W, H;
-  PointProjector(const Pose& T_wc, const Intrinsics& K, const RenderConfig& c, int width, int height)
-      : Rcw(T_wc.linear().transpose().cast<float>()),
-        tcw((-T_wc.linear().transpose() * T_wc.translation()).cast<float>()),
-        fx(static_cast<float>(K.fx)), fy(static_cast<float>(K.fy)), cx(static_cast<float>(K.cx)),
-        cy(static_cast<float>(K.cy)), near(static_cast<float>(c.near)), far(static_cast<float>(c.far)), W(width),
-        H(height) {}
-  /// Surfel i's pixel (row-major) and key; false when it is not drawn.
-  bool operator()(const SurfelMap& map, std::uint32_t i, std::size_t& pixel, std::uint64_t& key) const {
-    const Eigen::Vector3f pc = Rcw * map.position[i] + tcw;
-    if (pc.z() < near || pc.z() > far) return false;
-    if ((Rcw * map.normal[i]).dot(pc) >= 0.0f) return false;  // back-facing
-    const float xf = fx * pc.x() / pc.z() + cx, yf = fy * pc.y() / pc.z() + cy;
-    if (xf < -0.5f || yf < -0.5f) return false;
-    const int u = static_cast<int>(xf + 0.5f), v = static_cast<int>(yf + 0.5f);  // nearest pixel
-    if (u >= W || v >= H) return false;
-    pixel = static_cast<std::size_t>(v * W + u);
-    key = pack(pc.z(), i);
-    return true;
+/// The point index map's projection (renderPoints, renderPointIndices):
+/// projectPoint's rule (point_projection_kernel.hpp) for this pose.
+detail::PointProjection pointProjection(const Pose& T_wc, const Intrinsics& K, const RenderConfig& c, int width,
+                                        int height) {
+  detail::PointProjection p{};
+  const Eigen::Matrix3f Rcw = T_wc.linear().transpose().cast<float>();
+  const Eigen::Vector3f tcw = (-T_wc.linear().transpose() * T_wc.translation()).cast<float>();
+  for (int r = 0; r < 3; ++r) {
+    for (int k = 0; k < 3; ++k) p.R[3 * r + k] = Rcw(r, k);
+    p.t[r] = tcw[r];
   }
-};
+  p.fx = static_cast<float>(K.fx);
+  p.fy = static_cast<float>(K.fy);
+  p.cx = static_cast<float>(K.cx);
+  p.cy = static_cast<float>(K.cy);
+  p.near = static_cast<float>(c.near);
+  p.far = static_cast<float>(c.far);
+  p.W = width;
+  p.H = height;
+  return p;
+}
+
+/// Draws the culled candidates by the point rule, inside a parallel region
+/// (an orphaned `omp for` over blocks): per block, `select(i)` picks the
+/// surfels to draw (a non-zero set mask), they are projected (in SIMD lanes
+/// or by the reference), and `keep(mask, pixel, key)` z-tests each drawn one
+/// with its key (centre depth over index).
+template <typename Select, typename Keep>
+void drawPoints(const SurfelMap& map, const detail::PointProjection& P, const std::vector<std::uint32_t>& candidates,
+                bool vectorised, const Select& select, const Keep& keep) {
+  constexpr long kBlock = 512;
+  const auto n = static_cast<long>(candidates.size());
+  // Eigen::Vector3f is three packed floats: the arrays are xyz per surfel.
+  const auto* position = reinterpret_cast<const float*>(map.position.data());
+  const auto* normal = reinterpret_cast<const float*>(map.normal.data());
+#pragma omp for schedule(static) nowait
+  for (long b = 0; b < (n + kBlock - 1) / kBlock; ++b) {
+    std::uint32_t index[kBlock];
+    std::uint8_t mask[kBlock];
+    std::int32_t pixel[kBlock];
+    float depth[kBlock];
+    std::size_t m = 0;
+    for (long k = b * kBlock; k < std::min(n, (b + 1) * kBlock); ++k) {
+      const std::uint32_t i = candidates[static_cast<std::size_t>(k)];
+      const std::uint8_t s = select(i);
+      if (s == 0) continue;
+      index[m] = i;
+      mask[m++] = s;
+    }
+    if (vectorised) {
+      detail::projectPointsSimd(P, position, normal, index, m, pixel, depth);
+    } else {
+      for (std::size_t k = 0; k < m; ++k)
+        pixel[k] = detail::projectPoint(P, position + 3 * std::size_t{index[k]}, normal + 3 * std::size_t{index[k]}, depth[k]);
+    }
+    for (std::size_t k = 0; k < m; ++k)
+      if (pixel[k] >= 0) keep(mask[k], static_cast<std::size_t>(pixel[k]), pack(depth[k], index[k]));
+  }
+}
 
 /// Level l from level l-1 by taking one pixel of each 2x2 block (model
 /// vertices are 3D points, so no interpolation is needed).
@@ -217,20 +248,17 @@ RenderedModel SplatRenderer::renderPoints(const SurfelMap& map, const Pose& T_wc
   out.pose = T_wc;
   const int W = width_, H = height_;
   cull(map, T_wc, out);
-  const PointProjector project(T_wc, K_, config_, W, H);
-  const Eigen::Matrix3f& Rcw = project.Rcw;
-  const Eigen::Vector3f& tcw = project.tcw;
-  const float fx = project.fx, fy = project.fy, cx = project.cx, cy = project.cy;
-  const auto n_cand = static_cast<long>(candidates_.size());
+  const detail::PointProjection P = pointProjection(T_wc, K_, config_, W, H);
+  const Eigen::Matrix3f Rcw = T_wc.linear().transpose().cast<float>();
+  const Eigen::Vector3f tcw = (-T_wc.linear().transpose() * T_wc.translation()).cast<float>();
+  const float fx = P.fx, fy = P.fy, cx = P.cx, cy = P.cy;
+  const bool vectorised = config_.simd && simd::enabled();
   const std::uint64_t* zb = drawPerThread<1>(*this, [this](std::size_t b) { return zbuffer(b); },
                                           [&](const std::array<std::uint64_t*, 1>& z) {
-#pragma omp for schedule(static) nowait
-    for (long k = 0; k < n_cand; ++k) {
-      const std::uint32_t i = candidates_[static_cast<std::size_t>(k)];
-      std::size_t pixel;
-      std::uint64_t key;
-      if (passes(map, i, filter, now) && project(map, i, pixel, key)) keepNearest(z[0][pixel], key);
-    }
+    drawPoints(
+        map, P, candidates_, vectorised,
+        [&](std::uint32_t i) { return static_cast<std::uint8_t>(passes(map, i, filter, now) ? 1 : 0); },
+        [&](std::uint8_t, std::size_t pixel, std::uint64_t key) { keepNearest(z[0][pixel], key); });
   })[0];
   out.index.create(H, W, CV_32S);
   out.centre_px.create(H, W, CV_32FC2);
@@ -274,20 +302,19 @@ std::array<cv::Mat, 2> SplatRenderer::renderPointIndices(const SurfelMap& map, c
   RenderedModel culled;
   const int W = width_, H = height_;
   cull(map, T_wc, culled);
-  const PointProjector project(T_wc, K_, config_, W, H);
-  const auto n_cand = static_cast<long>(candidates_.size());
+  const detail::PointProjection P = pointProjection(T_wc, K_, config_, W, H);
+  const bool vectorised = config_.simd && simd::enabled();
   const std::array<std::uint64_t*, 2> zb = drawPerThread<2>(*this, [this](std::size_t b) { return zbuffer(b); },
                                                             [&](const std::array<std::uint64_t*, 2>& z) {
-#pragma omp for schedule(static) nowait
-    for (long k = 0; k < n_cand; ++k) {
-      const std::uint32_t i = candidates_[static_cast<std::size_t>(k)];
-      const bool a = passes(map, i, first, now), b = passes(map, i, second, now);
-      std::size_t pixel;
-      std::uint64_t key;
-      if (!(a || b) || !project(map, i, pixel, key)) continue;
-      if (a) keepNearest(z[0][pixel], key);
-      if (b) keepNearest(z[1][pixel], key);
-    }
+    drawPoints(
+        map, P, candidates_, vectorised,
+        [&](std::uint32_t i) {
+          return static_cast<std::uint8_t>((passes(map, i, first, now) ? 1 : 0) | (passes(map, i, second, now) ? 2 : 0));
+        },
+        [&](std::uint8_t sets, std::size_t pixel, std::uint64_t key) {
+          if (sets & 1) keepNearest(z[0][pixel], key);
+          if (sets & 2) keepNearest(z[1][pixel], key);
+        });
   });
   std::array<cv::Mat, 2> out{cv::Mat(H, W, CV_32S), cv::Mat(H, W, CV_32S)};
 #pragma omp parallel for

@@ -253,6 +253,7 @@ json::Value RunReport::toJson(const Mapper& mapper, bool interrupted) const {
   simd.set("bilateral_filter", mapper.config().preprocess.simd && simd::enabled());
   simd.set("fusion_association", mapper.config().fusion.simd && simd::enabled());
   simd.set("splat", mapper.config().render.simd && simd::enabled());
+  simd.set("point_projection", mapper.config().render.simd && simd::enabled());
   j.set("simd", simd);
   j.set("rgb_weight", mapper.rgbWeight().describe());
   j.set("config", configToJson(mapper.config()));

@@ -206,6 +206,50 @@ TEST(SplatRenderer, AnyThreadCountGivesTheSameRenders) {
   omp_set_num_threads(threads_before);
 }
 
+TEST(SplatRenderer, SimdPointProjectionMatchesTheReferenceOnEveryTarget) {
+  // The point index maps project surfel centres in SIMD lanes: the same
+  // pixels and depths as the scalar reference, bit for bit, on every target.
+  // Centres inside and outside the image on every side, in front of the near
+  // plane and behind the far one, tilted and back-facing, at a pose that is
+  // not the identity, and a count that leaves a partial last block of lanes.
+  SurfelMap m;
+  addRandomDiscs(m, 7, 20011, 1.6f, 1.3f, 0.05f, 12.0f, 0.002f, 0.01f, 2.5f, 5);
+  for (std::size_t i = 0; i < m.slots(); i += 7) m.normal[i] = -m.normal[i];  // back-facing
+  Pose T = Pose::Identity();
+  T.linear() = Eigen::AngleAxisd(0.1, Eigen::Vector3d(0.3, -1.0, 0.2).normalized()).toRotationMatrix();
+  T.translation() = Eigen::Vector3d(0.05, -0.02, 0.1);
+  // Centres that project onto the corners between pixels (exactly, in double
+  // arithmetic): the float rounding of each operation decides their pixel,
+  // so a kernel that sums in another order puts some of them elsewhere.
+  for (int k = 0; k < 4000; ++k) {
+    const double u = (k * 37) % 101 - 0.5, v = (k * 53) % 81 - 0.5, z = 0.5 + 0.0007 * k;
+    const Eigen::Vector3d pc((u - kK.cx) / kK.fx * z, (v - kK.cy) / kK.fy * z, z);
+    Surfel s = facing(0, 0, 1, 0.003f);
+    s.position = (T * pc).cast<float>();
+    s.normal = (T.linear() * Eigen::Vector3d(0, 0, -1)).cast<float>();
+    m.add(s);
+  }
+  RenderConfig scalar_cfg;
+  scalar_cfg.simd = false;
+  const SplatRenderer scalar(scalar_cfg, kK, 100, 80);
+  const RenderedModel ref = scalar.renderPoints(m, T, SurfelFilter::All, 0);
+  const auto ref_two = scalar.renderPointIndices(m, T, SurfelFilter::All, SurfelFilter::Stable, 0);
+  ASSERT_GT(cv::countNonZero(ref.index >= 0), 1500);
+  ASSERT_GT(cv::countNonZero(ref.index < 0), 100);
+  ASSERT_GT(cv::countNonZero(ref_two[0] != ref_two[1]), 100);  // the unstable fifth shows
+  for (const std::int64_t target : hwy::SupportedAndGeneratedTargets()) {
+    hwy::SetSupportedTargetsForTest(target);
+    const SplatRenderer simd(RenderConfig{}, kK, 100, 80);
+    const RenderedModel out = simd.renderPoints(m, T, SurfelFilter::All, 0);
+    const auto two = simd.renderPointIndices(m, T, SurfelFilter::All, SurfelFilter::Stable, 0);
+    EXPECT_EQ(cv::norm(out.index, ref.index, cv::NORM_INF), 0.0) << hwy::TargetName(target);
+    EXPECT_EQ(cv::norm(out.levels[0].depth, ref.levels[0].depth, cv::NORM_INF), 0.0) << hwy::TargetName(target);
+    EXPECT_EQ(cv::norm(two[0], ref_two[0], cv::NORM_INF), 0.0) << hwy::TargetName(target);
+    EXPECT_EQ(cv::norm(two[1], ref_two[1], cv::NORM_INF), 0.0) << hwy::TargetName(target);
+  }
+  hwy::SetSupportedTargetsForTest(0);
+}
+
 TEST(SplatRenderer, SimdDiscsMatchTheReferenceOnEveryTarget) {
   // Discs of every size, tilt and position, some clipped by the image's
   // border: the SIMD rows must give the scalar reference's keys bit for bit.
