@@ -2,6 +2,8 @@
 // bilateral filter, pyramid, splatting, one Gauss-Newton iteration, fusion.
 // Run: build/release/bench/instamap_bench_kernels [--benchmark_filter=...]
 #include <benchmark/benchmark.h>
+
+#include <array>
 #ifdef __GLIBC__
 #include <malloc.h>
 
@@ -71,6 +73,30 @@ void BM_BilateralFilter(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(preprocess::bilateralFilterDepth(d, c));
 }
 BENCHMARK(BM_BilateralFilter)->Arg(0)->Arg(1)->ArgName("simd")->Unit(benchmark::kMillisecond);
+
+/// The pyramid's geometry: for each of the three levels, the raw and the
+/// filtered depth's vertex maps and the normals of the filtered one (the
+/// levels' depths made beforehand, as the preprocessor's 2x2 averages).
+void BM_Pyramid(benchmark::State& state) {
+  auto& f = fixture();
+  const bool simd = state.range(0) != 0;
+  std::array<cv::Mat, preprocess::kLevels> raw, filtered;
+  raw[0] = preprocess::depthToMetres(f.raw.depth, 5000.0, 0.3, 3.0);
+  filtered[0] = preprocess::bilateralFilterDepth(raw[0], f.cfg.preprocess);
+  const auto gate = static_cast<float>(f.cfg.preprocess.pyramid_depth_gate);
+  for (std::size_t l = 1; l < raw.size(); ++l) {
+    raw[l] = preprocess::downsampleDepth(raw[l - 1], gate);
+    filtered[l] = preprocess::downsampleDepth(filtered[l - 1], gate);
+  }
+  for (auto _ : state) {
+    for (std::size_t l = 0; l < raw.size(); ++l) {
+      const Intrinsics K = f.K.scaled(static_cast<int>(l));
+      benchmark::DoNotOptimize(preprocess::vertexMap(raw[l], K, simd));
+      benchmark::DoNotOptimize(preprocess::normalMap(preprocess::vertexMap(filtered[l], K, simd), simd));
+    }
+  }
+}
+BENCHMARK(BM_Pyramid)->Arg(0)->Arg(1)->ArgName("simd")->Unit(benchmark::kMillisecond);
 
 void BM_Preprocess(benchmark::State& state) {
   auto& f = fixture();

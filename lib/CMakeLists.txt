@@ -74,6 +74,7 @@ add_library(instamap
   util/simd.cpp
   tracking/gauss_newton_simd.cpp
   preprocess/bilateral_simd.cpp
+  preprocess/pyramid_simd.cpp
   map/fusion_association_simd.cpp
   map/splat_simd.cpp
   map/point_projection_simd.cpp
@@ -108,13 +109,14 @@ target_link_libraries(instamap
 set_source_files_properties(tracking/rgb_weight.cpp PROPERTIES COMPILE_DEFINITIONS INSTAMAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 set_source_files_properties(${CMAKE_CURRENT_BINARY_DIR}/view_assets.cpp PROPERTIES INCLUDE_DIRECTORIES ${CMAKE_CURRENT_SOURCE_DIR}/report)
 set_source_files_properties(eval/reconstruction_error.cpp PROPERTIES COMPILE_OPTIONS "-Wno-array-bounds")
-# The SIMD splat and association compute exactly what their scalar
+# The SIMD splat, point projection, association and pyramid maps compute exactly what their scalar
 # references compute, operation by operation; without contraction of a
 # multiply and an add into one FMA (which the AVX2/AVX-512 variants and
 # -march=native builds would otherwise do), both give the same bits on every
 # CPU, and the tests compare them exactly.
 set_source_files_properties(map/splat_simd.cpp map/point_projection_simd.cpp map/fusion_association_simd.cpp map/splat_renderer.cpp
-                            map/surfel_fusion.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
+                            map/surfel_fusion.cpp preprocess/pyramid_simd.cpp preprocess/frame_preprocessor.cpp
+                            PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
 set_target_properties(instamap PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
 # Clang 14 crashes (X86 instruction selection in the AVX3 variant) compiling the
 # Gauss-Newton rows with debug info and the fuzz build's sanitizers together;

@@ -25,7 +25,8 @@ instamap_test(test_eval LABELS unit SOURCES eval/trajectory_metrics_test.cpp eva
   eval/reconstruction_error_test.cpp)
 instamap_test(test_synth LABELS unit SOURCES
   synth/scene_test.cpp synth/renderer_test.cpp synth/detector_sim_test.cpp synth/sequence_writer_test.cpp)
-instamap_test(test_preprocess LABELS unit SOURCES preprocess/preprocess_test.cpp preprocess/bilateral_simd_test.cpp)
+instamap_test(test_preprocess LABELS unit SOURCES preprocess/preprocess_test.cpp preprocess/bilateral_simd_test.cpp
+  preprocess/pyramid_simd_test.cpp)
 target_link_libraries(test_preprocess PRIVATE hwy::hwy)  # runs the SIMD kernels on every target
 instamap_test(test_map LABELS unit SOURCES map/surfel_map_test.cpp map/splat_renderer_test.cpp map/surfel_fusion_test.cpp map/fusion_association_simd_test.cpp)
 target_link_libraries(test_map PRIVATE hwy::hwy)  # runs the SIMD kernels on every target

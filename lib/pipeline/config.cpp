@@ -52,7 +52,8 @@ void visitAll(Visitor& v, MapperConfig& c) {
   v.field("bilateral_sigma_space", p.bilateral_sigma_space, "bilateral spatial sigma (pixels)", {0, 100, true});
   v.field("bilateral_sigma_depth", p.bilateral_sigma_depth, "bilateral range sigma (metres)", {0, 1, true});
   v.field("pyramid_depth_gate", p.pyramid_depth_gate, "metres; depth downsampling ignores block members farther than this", {0, 1, true});
-  v.field("simd", p.simd, "SIMD bilateral filter (false: the scalar reference; INSTAMAP_SIMD=scalar forces it everywhere)");
+  v.field("simd", p.simd, "SIMD bilateral filter and pyramid vertex/normal maps (false: the scalar references; "
+          "INSTAMAP_SIMD=scalar forces them everywhere)");
 
   v.section("map");
   auto& m = c.map;

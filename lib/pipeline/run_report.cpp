@@ -251,6 +251,7 @@ json::Value RunReport::toJson(const Mapper& mapper, bool interrupted) const {
   simd.set("compiled", simd::compiledTargets());
   simd.set("tracker", mapper.config().tracker.simd && simd::enabled());
   simd.set("bilateral_filter", mapper.config().preprocess.simd && simd::enabled());
+  simd.set("pyramid", mapper.config().preprocess.simd && simd::enabled());
   simd.set("fusion_association", mapper.config().fusion.simd && simd::enabled());
   simd.set("splat", mapper.config().render.simd && simd::enabled());
   simd.set("point_projection", mapper.config().render.simd && simd::enabled());

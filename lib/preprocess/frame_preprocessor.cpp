@@ -8,6 +8,7 @@
 
 #include "instamap/util/simd.hpp"
 #include "bilateral_kernel.hpp"
+#include "pyramid_kernel.hpp"
 
 namespace instamap::preprocess {
 namespace {
@@ -47,12 +48,14 @@ cv::Vec3f normalAt(const cv::Mat& vertex, int u, int v) {
   const cv::Vec3f& t = vertex.at<cv::Vec3f>(v - 1, u);
   const cv::Vec3f& b = vertex.at<cv::Vec3f>(v + 1, u);
   if (std::isnan(l[0]) || std::isnan(r[0]) || std::isnan(t[0]) || std::isnan(b[0])) return {kNaN, kNaN, kNaN};
+  // In float, operation by operation as the SIMD rows (pyramid_simd.cpp) compute them.
   const cv::Vec3f n = (r - l).cross(b - t);
-  const float len = static_cast<float>(cv::norm(n));
-  if (len <= 0.0f) return {kNaN, kNaN, kNaN};
-  cv::Vec3f nn = n * (1.0f / len);
+  const float len = std::sqrt((n[0] * n[0] + n[1] * n[1]) + n[2] * n[2]);
+  if (!(len > 0.0f)) return {kNaN, kNaN, kNaN};
+  const float inv = 1.0f / len;
+  cv::Vec3f nn(n[0] * inv, n[1] * inv, n[2] * inv);
   const cv::Vec3f& p = vertex.at<cv::Vec3f>(v, u);
-  if (nn.dot(p) > 0.0f) nn = -nn;  // face the camera
+  if ((nn[0] * p[0] + nn[1] * p[1]) + nn[2] * p[2] > 0.0f) nn = -nn;  // face the camera
   return nn;
 }
 
@@ -146,14 +149,19 @@ cv::Mat downsampleDepth(const cv::Mat& depth, float gate) {
   return out;
 }
 
-cv::Mat vertexMap(const cv::Mat& depth, const Intrinsics& K) {
+cv::Mat vertexMap(const cv::Mat& depth, const Intrinsics& K, bool simd) {
   cv::Mat out(depth.size(), CV_32FC3);
   const float fx = static_cast<float>(K.fx), fy = static_cast<float>(K.fy), cx = static_cast<float>(K.cx),
               cy = static_cast<float>(K.cy);
+  const bool vectorised = simd && simd::enabled();
 #pragma omp parallel for
   for (int v = 0; v < depth.rows; ++v) {
     const float* d = depth.ptr<float>(v);
     auto* o = out.ptr<cv::Vec3f>(v);
+    if (vectorised) {
+      detail::vertexRowSimd(d, depth.cols, v, fx, fy, cx, cy, o[0].val);
+      continue;
+    }
     for (int u = 0; u < depth.cols; ++u) {
       const float z = d[u];
       o[u] = z > 0.0f ? cv::Vec3f((static_cast<float>(u) - cx) * z / fx, (static_cast<float>(v) - cy) * z / fy, z)
@@ -163,12 +171,21 @@ cv::Mat vertexMap(const cv::Mat& depth, const Intrinsics& K) {
   return out;
 }
 
-cv::Mat normalMap(const cv::Mat& vertex) {
+cv::Mat normalMap(const cv::Mat& vertex, bool simd) {
   cv::Mat out(vertex.size(), CV_32FC3);
+  const bool vectorised = simd && simd::enabled() && vertex.isContinuous();
+  const int W = vertex.cols, H = vertex.rows;
 #pragma omp parallel for
-  for (int v = 0; v < vertex.rows; ++v) {
+  for (int v = 0; v < H; ++v) {
     auto* o = out.ptr<cv::Vec3f>(v);
-    for (int u = 0; u < vertex.cols; ++u) o[u] = normalAt(vertex, u, v);
+    const int done = vectorised && v >= 1 && v < H - 1
+                         ? detail::normalRowSimd(vertex.ptr<cv::Vec3f>(v - 1)[0].val, vertex.ptr<cv::Vec3f>(v)[0].val,
+                                                 vertex.ptr<cv::Vec3f>(v + 1)[0].val, W, o[0].val)
+                         : 0;
+    for (int u = 0; u < W; ++u) {
+      if (u >= 1 && u < 1 + done) continue;  // computed by the SIMD row
+      o[u] = normalAt(vertex, u, v);
+    }
   }
   return out;
 }
@@ -221,8 +238,9 @@ FramePyramid FramePreprocessor::process(const cv::Mat& rgb, const cv::Mat& depth
     }
     L.depth = raw;
     L.intensity = intensity;
-    L.vertex = vertexMap(raw, L.K);
-    L.normal = normalMap(vertexMap(filtered, L.K));
+    const bool simd = config_.simd;
+    L.vertex = vertexMap(raw, L.K, simd);
+    L.normal = normalMap(vertexMap(filtered, L.K, simd), simd);
     gradients(intensity, L.grad_x, L.grad_y);
   }
   return f;

@@ -19,7 +19,7 @@ struct PreprocessConfig {
   double bilateral_sigma_depth = 0.03; ///< metres
   double pyramid_depth_gate = 0.03;  ///< metres: 2x2 block members farther than this from the first valid one are dropped
   int levels = 3;                    ///< pyramid levels (fixed at 3 by the tracker)
-  bool simd = true;                  ///< SIMD bilateral filter rows (false: the scalar reference)
+  bool simd = true;                  ///< SIMD bilateral filter rows and pyramid vertex/normal maps (false: the scalar references)
 };
 
 constexpr int kLevels = 3;
@@ -63,8 +63,12 @@ cv::Mat depthToMetres(const cv::Mat& raw, double units_per_metre, double min_dep
 cv::Mat bilateralFilterDepth(const cv::Mat& depth, const PreprocessConfig& config);
 /// 2x2 block average of valid depths within the gate of the block's first valid one.
 cv::Mat downsampleDepth(const cv::Mat& depth, float gate);
-cv::Mat vertexMap(const cv::Mat& depth, const Intrinsics& K);
-cv::Mat normalMap(const cv::Mat& vertex);
+/// Vertices (CV_32FC3, camera frame, NaN where depth is invalid); `simd`
+/// false: the scalar reference (also under INSTAMAP_SIMD=scalar).
+cv::Mat vertexMap(const cv::Mat& depth, const Intrinsics& K, bool simd = true);
+/// normalAt for every pixel; `simd` false: normalAt alone (inner pixels in
+/// SIMD lanes otherwise, with the same bits).
+cv::Mat normalMap(const cv::Mat& vertex, bool simd = true);
 /// Central-difference gradients (half the difference of the neighbours).
 void gradients(const cv::Mat& intensity, cv::Mat& gx, cv::Mat& gy);
 
