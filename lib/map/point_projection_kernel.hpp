@@ -44,7 +44,8 @@ inline int projectPoint(const PointProjection& c, const float* p, const float* n
 }
 
 /// projectPoint for surfels index[0..count): pixel[k] and depth[k] for
-/// surfel index[k] of the position and normal arrays (xyz per surfel).
+/// surfel index[k] of the position and normal arrays (xyz per surfel); every
+/// index below INT32_MAX / 3 (the gathers' offsets are 32-bit).
 /// Dispatched to the best SIMD target; the reference where SIMD is off.
 void projectPointsSimd(const PointProjection& c, const float* position, const float* normal, const std::uint32_t* index,
                        std::size_t count, std::int32_t* pixel, float* depth);

@@ -32,7 +32,7 @@ void ProjectPoints(const PointProjection& c, const float* position, const float*
              two = hn::Set(di, 2);
   std::size_t k = 0;
   for (; k + N <= count; k += N) {
-    // Element offsets of x; indices below 2^31 / 3 (the map's capacity is far smaller).
+    // Element offsets of x (indices below INT32_MAX / 3: the caller checks).
     const auto ix = hn::Mul(hn::BitCast(di, hn::LoadU(hn::RebindToUnsigned<decltype(d)>(), index + k)), three);
     const auto iy = hn::Add(ix, one), iz = hn::Add(ix, two);
     const auto px = hn::GatherIndex(d, position, ix), py = hn::GatherIndex(d, position, iy),

@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <algorithm>
+#include <cstdint>
 #include <cstring>
 #include <functional>
 #include <stdexcept>
@@ -137,6 +138,9 @@ void drawPoints(const SurfelMap& map, const detail::PointProjection& P, const st
                 bool vectorised, const Select& select, const Keep& keep) {
   constexpr long kBlock = 512;
   const auto n = static_cast<long>(candidates.size());
+  // The lanes gather with 32-bit element offsets (3 per surfel): maps with
+  // more slots than those reach (over 715 million) take the reference.
+  const bool simd_slots = vectorised && map.slots() <= static_cast<std::size_t>(INT32_MAX / 3);
   // Eigen::Vector3f is three packed floats: the arrays are xyz per surfel.
   const auto* position = reinterpret_cast<const float*>(map.position.data());
   const auto* normal = reinterpret_cast<const float*>(map.normal.data());
@@ -154,7 +158,7 @@ void drawPoints(const SurfelMap& map, const detail::PointProjection& P, const st
       index[m] = i;
       mask[m++] = s;
     }
-    if (vectorised) {
+    if (simd_slots) {
       detail::projectPointsSimd(P, position, normal, index, m, pixel, depth);
     } else {
       for (std::size_t k = 0; k < m; ++k)
