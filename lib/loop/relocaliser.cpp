@@ -62,7 +62,7 @@ std::string registrationProblem(const tracking::TrackResult& r, std::size_t vali
   // geometry disagrees (the residual or the points behind the model) and
   // its pairs or its photometric residual fail too: the light changing
   // raises the photometric residual alone, new surfaces lower the pairs alone.
-  if (relocalising ? (few || far || behind || dark) : ((far || behind) && (few || dark))) {
+  if (relocalising ? (few || far || dark) : ((far || behind) && (few || dark))) {
     return "ICP residual " + detail::shortNumber(r.icp_rmse) + " m, pairs " + detail::shortNumber(fraction) + " of the pixels, " +
            detail::shortNumber(r.behind_model) + " of the points behind the model, photometric residual " +
            detail::shortNumber(r.rgb_rmse) + ", against " + detail::shortNumber(recent.medianRmse()) + " m, " +

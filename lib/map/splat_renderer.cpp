@@ -253,8 +253,8 @@ RenderedModel SplatRenderer::renderPoints(const SurfelMap& map, const Pose& T_wc
   const int W = width_, H = height_;
   cull(map, T_wc, out);
   const detail::PointProjection P = pointProjection(T_wc, K_, config_, W, H);
-  const Eigen::Matrix3f Rcw = T_wc.linear().transpose().cast<float>();
-  const Eigen::Vector3f tcw = (-T_wc.linear().transpose() * T_wc.translation()).cast<float>();
+  const Eigen::Map<const Eigen::Matrix<float, 3, 3, Eigen::RowMajor>> Rcw(P.R);
+  const Eigen::Map<const Eigen::Vector3f> tcw(P.t);
   const float fx = P.fx, fy = P.fy, cx = P.cx, cy = P.cy;
   const bool vectorised = config_.simd && simd::enabled();
   const std::uint64_t* zb = drawPerThread<1>(*this, [this](std::size_t b) { return zbuffer(b); },

@@ -158,11 +158,8 @@ cv::Mat vertexMap(const cv::Mat& depth, const Intrinsics& K, bool simd) {
   for (int v = 0; v < depth.rows; ++v) {
     const float* d = depth.ptr<float>(v);
     auto* o = out.ptr<cv::Vec3f>(v);
-    if (vectorised) {
-      detail::vertexRowSimd(d, depth.cols, v, fx, fy, cx, cy, o[0].val);
-      continue;
-    }
-    for (int u = 0; u < depth.cols; ++u) {
+    const int done = vectorised ? detail::vertexRowSimd(d, depth.cols, v, fx, fy, cx, cy, o[0].val) : 0;
+    for (int u = done; u < depth.cols; ++u) {  // the reference (the whole row, or the SIMD row's tail)
       const float z = d[u];
       o[u] = z > 0.0f ? cv::Vec3f((static_cast<float>(u) - cx) * z / fx, (static_cast<float>(v) - cy) * z / fy, z)
                       : cv::Vec3f(kNaN, kNaN, kNaN);

@@ -5,9 +5,10 @@
 
 namespace instamap::preprocess::detail {
 
-/// Vertices of row v of a W-wide depth row: out (xyz per pixel) gets
-/// ((u - cx) z / fx, (v - cy) z / fy, z) where z > 0, else NaN.
-void vertexRowSimd(const float* depth, int W, int v, float fx, float fy, float cx, float cy, float* out);
+/// Vertices of pixels [0, n) of row v of a W-wide depth row, n the largest
+/// multiple of the lane count <= W: out (xyz per pixel) gets
+/// ((u - cx) z / fx, (v - cy) z / fy, z) where z > 0, else NaN. Returns n.
+int vertexRowSimd(const float* depth, int W, int v, float fx, float fy, float cx, float cy, float* out);
 
 /// Normals of pixels [1, 1 + n) of a row of a W-wide vertex map (xyz per
 /// pixel; `up`, `row` and `down` the rows v - 1, v, v + 1), n the largest

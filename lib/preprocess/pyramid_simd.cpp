@@ -18,7 +18,7 @@ namespace instamap::preprocess::detail {
 namespace HWY_NAMESPACE {
 namespace hn = hwy::HWY_NAMESPACE;
 
-void VertexRow(const float* depth, int W, int v, float fx, float fy, float cx, float cy, float* out) {
+int VertexRow(const float* depth, int W, int v, float fx, float fy, float cx, float cy, float* out) {
   const hn::ScalableTag<float> d;
   const int N = static_cast<int>(hn::Lanes(d));
   const float nan = std::numeric_limits<float>::quiet_NaN();
@@ -35,17 +35,7 @@ void VertexRow(const float* depth, int W, int v, float fx, float fy, float cx, f
     hn::StoreInterleaved3(hn::IfThenElse(ok, px, nanv), hn::IfThenElse(ok, py, nanv), hn::IfThenElse(ok, z, nanv), d,
                           out + 3 * x);
   }
-  for (; x < W; ++x) {
-    const float z = depth[x];
-    float* o = out + 3 * x;
-    if (z > 0.0f) {
-      o[0] = (static_cast<float>(x) - cx) * z / fx;
-      o[1] = (static_cast<float>(v) - cy) * z / fy;
-      o[2] = z;
-    } else {
-      o[0] = o[1] = o[2] = nan;
-    }
-  }
+  return x;
 }
 
 int NormalRow(const float* up, const float* row, const float* down, int W, float* out) {
@@ -92,8 +82,8 @@ HWY_AFTER_NAMESPACE();
 namespace instamap::preprocess::detail {
 HWY_EXPORT(VertexRow);
 HWY_EXPORT(NormalRow);
-void vertexRowSimd(const float* depth, int W, int v, float fx, float fy, float cx, float cy, float* out) {
-  HWY_DYNAMIC_DISPATCH(VertexRow)(depth, W, v, fx, fy, cx, cy, out);
+int vertexRowSimd(const float* depth, int W, int v, float fx, float fy, float cx, float cy, float* out) {
+  return HWY_DYNAMIC_DISPATCH(VertexRow)(depth, W, v, fx, fy, cx, cy, out);
 }
 int normalRowSimd(const float* up, const float* row, const float* down, int W, float* out) {
   return HWY_DYNAMIC_DISPATCH(NormalRow)(up, row, down, W, out);

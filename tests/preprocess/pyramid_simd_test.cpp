@@ -5,31 +5,17 @@
 #include <gtest/gtest.h>
 
 #include <cstring>
-#include <random>
 
 #include <hwy/targets.h>
 
 #include "instamap/preprocess/frame_preprocessor.hpp"
+#include "support/test_support.hpp"
 
 using namespace instamap;
 
 namespace {
 
-/// Noisy depth with holes, steps, a slanted plane and a hole column; width
-/// 643 leaves a tail on every lane count.
-cv::Mat testDepth() {
-  cv::Mat d(61, 643, CV_32F);
-  std::mt19937 rng(11);
-  std::normal_distribution<float> noise(0.0f, 0.004f);
-  std::uniform_real_distribution<float> hole(0.0f, 1.0f);
-  for (int v = 0; v < d.rows; ++v)
-    for (int u = 0; u < d.cols; ++u) {
-      float z = 1.0f + 0.002f * static_cast<float>(u) + (u > 300 && v > 20 ? -0.4f : 0.0f);
-      z += noise(rng);
-      d.at<float>(v, u) = hole(rng) < 0.08f || (u > 500 && u < 520) ? 0.0f : z;
-    }
-  return d;
-}
+cv::Mat testDepth() { return test::noisySteppedDepth(61, 20, 11); }
 
 /// Whether two CV_32FC3 maps hold the same bits (NaN = NaN of the same pattern).
 int bitsDiffer(const cv::Mat& a, const cv::Mat& b) {

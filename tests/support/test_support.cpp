@@ -2,6 +2,7 @@
 
 #include <cstdlib>
 #include <fstream>
+#include <random>
 #include <sstream>
 #include <stdexcept>
 #include <vector>
@@ -86,6 +87,20 @@ std::filesystem::path dataDir() {
   const char* env = std::getenv("INSTAMAP_DATA_DIR");
   const std::filesystem::path p = env && *env ? env : INSTAMAP_DATA_DIR;
   return std::filesystem::is_directory(p) ? std::filesystem::canonical(p) : std::filesystem::path();
+}
+
+cv::Mat noisySteppedDepth(int rows, int step_row, unsigned seed) {
+  cv::Mat d(rows, 643, CV_32F);
+  std::mt19937 rng(seed);
+  std::normal_distribution<float> noise(0.0f, 0.004f);
+  std::uniform_real_distribution<float> hole(0.0f, 1.0f);
+  for (int v = 0; v < d.rows; ++v)
+    for (int u = 0; u < d.cols; ++u) {
+      float z = 1.0f + 0.002f * static_cast<float>(u) + (u > 300 && v > step_row ? -0.4f : 0.0f);
+      z += noise(rng);
+      d.at<float>(v, u) = hole(rng) < 0.08f || (u > 500 && u < 520) ? 0.0f : z;
+    }
+  return d;
 }
 
 }  // namespace instamap::test

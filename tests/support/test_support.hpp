@@ -52,6 +52,12 @@ struct SmallSemanticRun {
   std::vector<Pose> cams;
 };
 
+/// Noisy metric depth (CV_32F, 643 wide: a tail on every SIMD lane count):
+/// a slanted plane, a 0.4 m step towards the camera right of column 300 and
+/// below `step_row`, 8 % random holes and a hole band (columns 501-519).
+/// For the SIMD preprocessing kernels' tests.
+cv::Mat noisySteppedDepth(int rows, int step_row, unsigned seed);
+
 /// The message of the InputError that `f` throws, "" when it throws none.
 std::string errorOf(const std::function<void()>& f);
 
