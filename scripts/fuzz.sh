@@ -16,6 +16,7 @@ build="$root/build/fuzz"
 gen=()
 command -v ninja >/dev/null 2>&1 && gen=(-G Ninja)
 CC=clang CXX=clang++ cmake -S "$root" -B "$build" "${gen[@]}" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+  "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O2 -gline-tables-only -DNDEBUG" \
   -DINSTAMAP_FUZZ=ON -DINSTAMAP_BUILD_TESTS=OFF >/dev/null
 cmake --build "$build" --parallel "$(nproc)" --target fuzz_make_seeds "${targets[@]/#/fuzz_}"
 "$build/tests/fuzz/fuzz_make_seeds" "$build/seeds"
