@@ -13,7 +13,10 @@ constexpr int kRayPadding = 64;
 /// ray_y[y], 1) meets the disc (centre c, unit normal n facing the camera,
 /// radius r, camera frame), zbuffer[y * W + x] keeps the smaller of itself
 /// and the key (depth bits << 32 | index), as the scalar splat does.
-/// ray_x must hold kRayPadding readable floats after column u1.
+/// ray_x must hold kRayPadding readable floats after column u1, and zbuffer
+/// kRayPadding keys after its last pixel: the lanes read and write back,
+/// unchanged, up to 15 keys after u1 (in the next row, or in the padding),
+/// so no other thread may write the buffer meanwhile.
 void splatDiscSimd(const float* ray_x, const float* ray_y, int W, int u0, int u1, int v0, int v1, const float* c,
                    const float* n, float r, std::uint32_t index, std::uint64_t* zbuffer);
 

@@ -202,7 +202,9 @@ SplatRenderer::SplatRenderer(const RenderConfig& config, const Intrinsics& K, in
 
 std::uint64_t* SplatRenderer::zbuffer(std::size_t k) const {
   if (k >= zbuffers_.size()) zbuffers_.resize(k + 1);
-  if (!zbuffers_[k]) zbuffers_[k] = std::make_unique<std::uint64_t[]>(static_cast<std::size_t>(width_) * height_);
+  // Padded for the splat's lanes (splat_kernel.hpp), which may rewrite keys after a row's last pixel.
+  if (!zbuffers_[k])
+    zbuffers_[k] = std::make_unique<std::uint64_t[]>(static_cast<std::size_t>(width_) * height_ + detail::kRayPadding);
   return zbuffers_[k].get();
 }
 
