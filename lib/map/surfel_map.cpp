@@ -1,5 +1,6 @@
 #include "instamap/map/surfel_map.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace instamap::map {
@@ -83,7 +84,7 @@ std::int64_t SurfelMap::add(const Surfel& s) {
   cell_[i] = key;
   slot_in_cell_[i] = static_cast<std::uint32_t>(list.size());
   list.push_back(i);
-  unstable_queue_.emplace(s.last_update + config_.unstable_timeout, i);
+  unstable_due_[s.last_update + config_.unstable_timeout].push_back(i);
   ++alive_count_;
   return i;
 }
@@ -178,16 +179,20 @@ void SurfelMap::collectInPlanes(const std::vector<Eigen::Vector4f>& planes, std:
 
 std::size_t SurfelMap::removeStaleUnstable(int now) {
   std::size_t removed = 0;
-  while (!unstable_queue_.empty() && unstable_queue_.top().first <= now) {
-    const std::uint32_t i = unstable_queue_.top().second;
-    unstable_queue_.pop();
-    // A reused slot is judged on its current surfel's own times.
-    if (!alive[i] || isStable(i)) continue;
-    if (now - last_update[i] >= config_.unstable_timeout) {
-      remove(i);
-      ++removed;
-    } else {
-      unstable_queue_.emplace(last_update[i] + config_.unstable_timeout, i);
+  while (!unstable_due_.empty() && unstable_due_.begin()->first <= now) {
+    std::vector<std::uint32_t> due = std::move(unstable_due_.begin()->second);
+    unstable_due_.erase(unstable_due_.begin());
+    std::sort(due.begin(), due.end());
+    for (const std::uint32_t i : due) {
+      // A reused slot is judged on its current surfel's own times.
+      if (!alive[i] || isStable(i)) continue;
+      if (now - last_update[i] >= config_.unstable_timeout) {
+        remove(i);
+        ++removed;
+      } else {
+        // Due after now: never a bucket this call still takes.
+        unstable_due_[last_update[i] + config_.unstable_timeout].push_back(i);
+      }
     }
   }
   return removed;

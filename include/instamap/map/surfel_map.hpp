@@ -4,7 +4,7 @@
 /// of ElasticFusion plus the instance label and non-background probability.
 #include <cstdint>
 #include <functional>
-#include <queue>
+#include <map>
 #include <unordered_map>
 #include <vector>
 
@@ -121,8 +121,10 @@ private:
   std::vector<std::uint32_t> slot_in_cell_;  // position inside its cell's list
   std::unordered_map<CellKey, std::vector<std::uint32_t>> cells_;
   std::vector<std::uint32_t> free_;
-  using Due = std::pair<std::int32_t, std::uint32_t>;  // (frame to check at, slot)
-  std::priority_queue<Due, std::vector<Due>, std::greater<Due>> unstable_queue_;
+  /// Unstable slots by the frame to check them at (a bucket per frame, a
+  /// handful of frames ahead): a check takes its buckets whole, in frame
+  /// order and each in slot order, instead of a heap pop per slot.
+  std::map<std::int32_t, std::vector<std::uint32_t>> unstable_due_;
   std::size_t alive_count_ = 0, dropped_ = 0;
 };
 
