@@ -15,7 +15,12 @@ echo "== Release (-O3, -Werror)"
 
 echo "== ASan + UBSan"
 "$root/scripts/build.sh" asan
-export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:strict_string_checks=1"
+# intercept_tls_get_addr=0: the sanitizer runtime of GCC 12 can take a block of
+# glibc's dynamic TLS for a bogus range and crash in LeakSanitizer's tracer at
+# exit ("Tracer caught signal 11", google/sanitizers#1322); it did for one
+# layout of `instamap run --detections none` on 2026-12-20. Dynamic TLS then
+# goes unscanned, which could only add leak reports, never hide one.
+export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:strict_string_checks=1:intercept_tls_get_addr=0"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
 (cd "$root/build/asan" && ctest --output-on-failure -j "$jobs" -LE package)
 
