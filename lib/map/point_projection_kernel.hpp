@@ -1,8 +1,12 @@
 #pragma once
-/// The point index map's projection of surfel centres (renderPoints,
-/// renderPointIndices): the scalar reference projectPoint and its Highway SIMD
-/// version (point_projection_simd.cpp), the same float operations in the same
-/// order, so both give the same pixels and depths. Internal to the library.
+/// The projections of surfels: their centres for the point index maps
+/// (renderPoints, renderPointIndices) and their discs' boxes for the splat
+/// (render). Each has a scalar reference (projectPoint, projectDisc) and a
+/// Highway SIMD version (point_projection_simd.cpp), the same float
+/// operations in the same order, so both give the same results. Internal to
+/// the library.
+#include <algorithm>
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 
@@ -49,5 +53,60 @@ inline int projectPoint(const PointProjection& c, const float* p, const float* n
 /// Dispatched to the best SIMD target; the reference where SIMD is off.
 void projectPointsSimd(const PointProjection& c, const float* position, const float* normal, const std::uint32_t* index,
                        std::size_t count, std::int32_t* pixel, float* depth);
+
+/// Splatted discs' places in the image (SplatRenderer::render), one entry per
+/// surfel, in arrays: centre and normal in the camera frame, and the
+/// inclusive box of pixels the disc may cover (u0 > u1 when not drawn).
+struct DiscBoxes {
+  float* c[3];
+  float* n[3];
+  std::int32_t *u0, *u1, *v0, *v1;
+};
+
+/// The rule: a surfel (centre p, normal n, radius r, world frame) is drawn
+/// when its centre lies between the near and far planes and it faces the
+/// camera; its box is the pixels within r f / z (at most max_r) of its
+/// projected centre, clipped to the image. Writes entry k of out.
+inline void projectDisc(const PointProjection& c, float max_r, const float* p, const float* n, float r,
+                        const DiscBoxes& out, std::size_t k) {
+  // Three-term sums as a + (b + c), as projectPoint.
+  const float* R = c.R;
+  const float x = R[0] * p[0] + (R[1] * p[1] + R[2] * p[2]) + c.t[0];
+  const float y = R[3] * p[0] + (R[4] * p[1] + R[5] * p[2]) + c.t[1];
+  const float z = R[6] * p[0] + (R[7] * p[1] + R[8] * p[2]) + c.t[2];
+  const float nx = R[0] * n[0] + (R[1] * n[1] + R[2] * n[2]);
+  const float ny = R[3] * n[0] + (R[4] * n[1] + R[5] * n[2]);
+  const float nz = R[6] * n[0] + (R[7] * n[1] + R[8] * n[2]);
+  out.c[0][k] = x;
+  out.c[1][k] = y;
+  out.c[2][k] = z;
+  out.n[0][k] = nx;
+  out.n[1][k] = ny;
+  out.n[2][k] = nz;
+  // Each test is written to fail on NaN, as the lanes' masks do; back-facing
+  // discs are refused too (rayDiscDepth would reject every pixel).
+  if (!(z >= c.near && z <= c.far && nx * x + (ny * y + nz * z) < 0.0f)) {
+    *(out.u0 + k) = *(out.v0 + k) = 0;
+    *(out.u1 + k) = *(out.v1 + k) = -1;
+    return;
+  }
+  const float u = c.fx * x / z + c.cx, v = c.fy * y / z + c.cy;
+  // A disc of radius r projects inside a circle of about r f / z pixels.
+  const float rp = std::min(max_r, r * c.fx / z);
+  // Clipped to the image in float (a box off the image stays empty), then
+  // converted: integral values well inside the int range.
+  const float W = static_cast<float>(c.W), H = static_cast<float>(c.H);
+  *(out.u0 + k) = static_cast<std::int32_t>(std::min(W, std::max(0.0f, std::ceil(u - rp))));
+  *(out.u1 + k) = static_cast<std::int32_t>(std::max(-1.0f, std::min(W - 1.0f, std::floor(u + rp))));
+  *(out.v0 + k) = static_cast<std::int32_t>(std::min(H, std::max(0.0f, std::ceil(v - rp))));
+  *(out.v1 + k) = static_cast<std::int32_t>(std::max(-1.0f, std::min(H - 1.0f, std::floor(v + rp))));
+}
+
+/// projectDisc for surfels index[0..count): entry k of out for surfel
+/// index[k] of the position and normal arrays (xyz per surfel) and the
+/// radius array; every index below INT32_MAX / 3 (32-bit gather offsets).
+/// Dispatched to the best SIMD target.
+void projectDiscsSimd(const PointProjection& c, float max_r, const float* position, const float* normal,
+                      const float* radius, const std::uint32_t* index, std::size_t count, const DiscBoxes& out);
 
 }  // namespace instamap::map::detail

@@ -1,8 +1,8 @@
-// Highway SIMD projection of surfel centres for the point index map:
-// projectPoint (point_projection_kernel.hpp) for a lane's worth of surfels at
-// a time, their positions and normals gathered. The same float operations in
-// the same order as the reference (this file is compiled without FMA
-// contraction), so the pixels and depths are the reference's.
+// Highway SIMD projections of surfels (point_projection_kernel.hpp): centres
+// for the point index maps (projectPoint) and discs' boxes for the splat
+// (projectDisc), a lane's worth of surfels at a time, their arrays gathered.
+// The same float operations in the same order as the references (this file
+// is compiled without FMA contraction), so the results are theirs.
 #undef HWY_TARGET_INCLUDE
 #define HWY_TARGET_INCLUDE "map/point_projection_simd.cpp"
 #include <hwy/foreach_target.h>  // IWYU pragma: keep
@@ -65,6 +65,68 @@ void ProjectPoints(const PointProjection& c, const float* position, const float*
   }
 }
 
+void ProjectDiscs(const PointProjection& c, float max_r, const float* position, const float* normal, const float* radius,
+                  const std::uint32_t* index, std::size_t count, const DiscBoxes& out) {
+  const hn::ScalableTag<float> d;
+  const hn::RebindToSigned<decltype(d)> di;
+  const std::size_t N = hn::Lanes(d);
+  const auto r0 = hn::Set(d, c.R[0]), r1 = hn::Set(d, c.R[1]), r2 = hn::Set(d, c.R[2]), r3 = hn::Set(d, c.R[3]),
+             r4 = hn::Set(d, c.R[4]), r5 = hn::Set(d, c.R[5]), r6 = hn::Set(d, c.R[6]), r7 = hn::Set(d, c.R[7]),
+             r8 = hn::Set(d, c.R[8]);
+  const auto t0 = hn::Set(d, c.t[0]), t1 = hn::Set(d, c.t[1]), t2 = hn::Set(d, c.t[2]);
+  const auto fx = hn::Set(d, c.fx), fy = hn::Set(d, c.fy), cx = hn::Set(d, c.cx), cy = hn::Set(d, c.cy);
+  const auto near = hn::Set(d, c.near), far = hn::Set(d, c.far), zero = hn::Zero(d), rmax = hn::Set(d, max_r);
+  const auto Wf = hn::Set(d, static_cast<float>(c.W)), Hf = hn::Set(d, static_cast<float>(c.H)),
+             last_u = hn::Set(d, static_cast<float>(c.W) - 1.0f), last_v = hn::Set(d, static_cast<float>(c.H) - 1.0f),
+             fminus_one = hn::Set(d, -1.0f);
+  const auto three = hn::Set(di, 3), one = hn::Set(di, 1), two = hn::Set(di, 2), izero = hn::Zero(di),
+             minus_one = hn::Set(di, -1);
+  std::size_t k = 0;
+  for (; k + N <= count; k += N) {
+    const auto i = hn::BitCast(di, hn::LoadU(hn::RebindToUnsigned<decltype(d)>(), index + k));
+    // Element offsets of x (indices below INT32_MAX / 3: the caller checks).
+    const auto ix = hn::Mul(i, three);
+    const auto iy = hn::Add(ix, one), iz = hn::Add(ix, two);
+    const auto px = hn::GatherIndex(d, position, ix), py = hn::GatherIndex(d, position, iy),
+               pz = hn::GatherIndex(d, position, iz);
+    // a + (b + c), as the reference sums.
+    const auto x = hn::Add(hn::Add(hn::Mul(r0, px), hn::Add(hn::Mul(r1, py), hn::Mul(r2, pz))), t0);
+    const auto y = hn::Add(hn::Add(hn::Mul(r3, px), hn::Add(hn::Mul(r4, py), hn::Mul(r5, pz))), t1);
+    const auto z = hn::Add(hn::Add(hn::Mul(r6, px), hn::Add(hn::Mul(r7, py), hn::Mul(r8, pz))), t2);
+    const auto nxw = hn::GatherIndex(d, normal, ix), nyw = hn::GatherIndex(d, normal, iy),
+               nzw = hn::GatherIndex(d, normal, iz);
+    const auto nx = hn::Add(hn::Mul(r0, nxw), hn::Add(hn::Mul(r1, nyw), hn::Mul(r2, nzw)));
+    const auto ny = hn::Add(hn::Mul(r3, nxw), hn::Add(hn::Mul(r4, nyw), hn::Mul(r5, nzw)));
+    const auto nz = hn::Add(hn::Mul(r6, nxw), hn::Add(hn::Mul(r7, nyw), hn::Mul(r8, nzw)));
+    hn::StoreU(x, d, out.c[0] + k);
+    hn::StoreU(y, d, out.c[1] + k);
+    hn::StoreU(z, d, out.c[2] + k);
+    hn::StoreU(nx, d, out.n[0] + k);
+    hn::StoreU(ny, d, out.n[1] + k);
+    hn::StoreU(nz, d, out.n[2] + k);
+    const auto facing = hn::Add(hn::Mul(nx, x), hn::Add(hn::Mul(ny, y), hn::Mul(nz, z)));
+    const auto ok = hn::And(hn::And(hn::Ge(z, near), hn::Le(z, far)), hn::Lt(facing, zero));
+    // Refused lanes may divide by zero or below; they are zeroed before the
+    // conversions (none overflows) and their boxes set empty.
+    const auto r = hn::GatherIndex(d, radius, i);
+    const auto u = hn::Add(hn::Div(hn::Mul(fx, x), z), cx), v = hn::Add(hn::Div(hn::Mul(fy, y), z), cy);
+    const auto rp = hn::Min(rmax, hn::Div(hn::Mul(r, fx), z));
+    const auto u0 = hn::Min(Wf, hn::Max(zero, hn::Ceil(hn::Sub(u, rp))));
+    const auto u1 = hn::Max(fminus_one, hn::Min(last_u, hn::Floor(hn::Add(u, rp))));
+    const auto v0 = hn::Min(Hf, hn::Max(zero, hn::Ceil(hn::Sub(v, rp))));
+    const auto v1 = hn::Max(fminus_one, hn::Min(last_v, hn::Floor(hn::Add(v, rp))));
+    const auto oki = hn::RebindMask(di, ok);
+    hn::StoreU(hn::IfThenElse(oki, hn::ConvertTo(di, hn::IfThenElseZero(ok, u0)), izero), di, out.u0 + k);
+    hn::StoreU(hn::IfThenElse(oki, hn::ConvertTo(di, hn::IfThenElseZero(ok, u1)), minus_one), di, out.u1 + k);
+    hn::StoreU(hn::IfThenElse(oki, hn::ConvertTo(di, hn::IfThenElseZero(ok, v0)), izero), di, out.v0 + k);
+    hn::StoreU(hn::IfThenElse(oki, hn::ConvertTo(di, hn::IfThenElseZero(ok, v1)), minus_one), di, out.v1 + k);
+  }
+  for (; k < count; ++k) {
+    const std::size_t j = index[k];
+    projectDisc(c, max_r, position + 3 * j, normal + 3 * j, radius[j], out, k);
+  }
+}
+
 }  // namespace HWY_NAMESPACE
 }  // namespace instamap::map::detail
 HWY_AFTER_NAMESPACE();
@@ -72,9 +134,14 @@ HWY_AFTER_NAMESPACE();
 #if HWY_ONCE
 namespace instamap::map::detail {
 HWY_EXPORT(ProjectPoints);
+HWY_EXPORT(ProjectDiscs);
 void projectPointsSimd(const PointProjection& c, const float* position, const float* normal, const std::uint32_t* index,
                        std::size_t count, std::int32_t* pixel, float* depth) {
   HWY_DYNAMIC_DISPATCH(ProjectPoints)(c, position, normal, index, count, pixel, depth);
+}
+void projectDiscsSimd(const PointProjection& c, float max_r, const float* position, const float* normal,
+                      const float* radius, const std::uint32_t* index, std::size_t count, const DiscBoxes& out) {
+  HWY_DYNAMIC_DISPATCH(ProjectDiscs)(c, max_r, position, normal, radius, index, count, out);
 }
 }  // namespace instamap::map::detail
 #endif

@@ -344,44 +344,57 @@ RenderedModel SplatRenderer::render(const SurfelMap& map, const Pose& T_wc, Surf
   out.pose = T_wc;
   const int W = width_, H = height_;
   cull(map, T_wc, out);
-  const Eigen::Matrix3d R = T_wc.linear();
-  const Eigen::Vector3d t = T_wc.translation();
-  const Eigen::Matrix3f Rcw = R.transpose().cast<float>();
-  const Eigen::Vector3f tcw = (-R.transpose() * t).cast<float>();
-  const float fx = static_cast<float>(K_.fx), fy = static_cast<float>(K_.fy), cx = static_cast<float>(K_.cx),
-              cy = static_cast<float>(K_.cy), near = static_cast<float>(config_.near),
-              far = static_cast<float>(config_.far);
-  const int max_r = config_.max_splat_radius_px;
+  const detail::PointProjection P = pointProjection(T_wc, K_, config_, W, H);
+  const float max_r = static_cast<float>(config_.max_splat_radius_px);
   const auto n_cand = static_cast<long>(candidates_.size());
   const bool vectorised = config_.simd && simd::enabled();
+  // The lanes gather with 32-bit element offsets (3 per surfel), as in drawPoints.
+  const bool simd_slots = vectorised && map.slots() <= static_cast<std::size_t>(INT32_MAX / 3);
+  const auto* position = reinterpret_cast<const float*>(map.position.data());
+  const auto* normal = reinterpret_cast<const float*>(map.normal.data());
 
   const std::uint64_t* zb = drawPerThread<1>(*this, [this](std::size_t b) { return zbuffer(b); },
                                           [&](const std::array<std::uint64_t*, 1>& zs) {
     std::uint64_t* zt = zs[0];
-#pragma omp for schedule(dynamic, 4096) nowait
-    for (long k = 0; k < n_cand; ++k) {
-      const std::uint32_t i = candidates_[static_cast<std::size_t>(k)];
-      if (!passes(map, i, filter, now)) continue;
-      const Eigen::Vector3f pc = Rcw * map.position[i] + tcw;
-      if (pc.z() < near || pc.z() > far) continue;
-      const Eigen::Vector3f nc = Rcw * map.normal[i];
-      const float r = map.radius[i];
-      const float u = fx * pc.x() / pc.z() + cx, v = fy * pc.y() / pc.z() + cy;
-      // A disc of radius r projects inside a circle of about r f / z pixels.
-      const float rp = std::min(static_cast<float>(max_r), r * fx / pc.z());
-      const int u0 = std::max(0, static_cast<int>(std::ceil(u - rp))), u1 = std::min(W - 1, static_cast<int>(std::floor(u + rp)));
-      const int v0 = std::max(0, static_cast<int>(std::ceil(v - rp))), v1 = std::min(H - 1, static_cast<int>(std::floor(v + rp)));
-      if (nc.dot(pc) >= 0.0f) continue;  // back-facing: rayDiscDepth rejects every pixel
-      if (vectorised) {
-        detail::splatDiscSimd(ray_x_.data(), ray_y_.data(), W, u0, u1, v0, v1, pc.data(), nc.data(), r, i, zt);
-        continue;
+    // Per block of candidates: those passing the filter, their discs' boxes
+    // (projectDisc, in SIMD lanes or by the reference), then their pixels.
+    constexpr long kBlock = 512;
+#pragma omp for schedule(dynamic, 8) nowait
+    for (long b = 0; b < (n_cand + kBlock - 1) / kBlock; ++b) {
+      std::uint32_t index[kBlock];
+      float c[3][kBlock], n[3][kBlock];
+      std::int32_t u0[kBlock], u1[kBlock], v0[kBlock], v1[kBlock];
+      const detail::DiscBoxes box{{c[0], c[1], c[2]}, {n[0], n[1], n[2]}, u0, u1, v0, v1};
+      std::size_t m = 0;
+      for (long k = b * kBlock; k < std::min(n_cand, (b + 1) * kBlock); ++k) {
+        const std::uint32_t i = candidates_[static_cast<std::size_t>(k)];
+        if (passes(map, i, filter, now)) index[m++] = i;
       }
-      for (int y = v0; y <= v1; ++y) {
-        const float ry = ray_y_[static_cast<std::size_t>(y)];
-        for (int x = u0; x <= u1; ++x) {
-          const float rx = ray_x_[static_cast<std::size_t>(x)];
-          const float z = rayDiscDepth(rx, ry, pc, nc, r);
-          if (z > 0.0f) keepNearest(zt[static_cast<std::size_t>(y * W + x)], pack(z, i));
+      if (simd_slots) {
+        detail::projectDiscsSimd(P, max_r, position, normal, map.radius.data(), index, m, box);
+      } else {
+        for (std::size_t k = 0; k < m; ++k) {
+          const std::size_t i = index[k];
+          detail::projectDisc(P, max_r, position + 3 * i, normal + 3 * i, map.radius[i], box, k);
+        }
+      }
+      for (std::size_t k = 0; k < m; ++k) {
+        if (u0[k] > u1[k] || v0[k] > v1[k]) continue;
+        const std::uint32_t i = index[k];
+        const float r = map.radius[i];
+        if (vectorised) {
+          const float ck[3] = {c[0][k], c[1][k], c[2][k]}, nk[3] = {n[0][k], n[1][k], n[2][k]};
+          detail::splatDiscSimd(ray_x_.data(), ray_y_.data(), W, u0[k], u1[k], v0[k], v1[k], ck, nk, r, i, zt);
+          continue;
+        }
+        const Eigen::Vector3f pc(c[0][k], c[1][k], c[2][k]), nc(n[0][k], n[1][k], n[2][k]);
+        for (int y = v0[k]; y <= v1[k]; ++y) {
+          const float ry = ray_y_[static_cast<std::size_t>(y)];
+          for (int x = u0[k]; x <= u1[k]; ++x) {
+            const float rx = ray_x_[static_cast<std::size_t>(x)];
+            const float z = rayDiscDepth(rx, ry, pc, nc, r);
+            if (z > 0.0f) keepNearest(zt[static_cast<std::size_t>(y * W + x)], pack(z, i));
+          }
         }
       }
     }

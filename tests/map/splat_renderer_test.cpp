@@ -252,16 +252,24 @@ TEST(SplatRenderer, SimdPointProjectionMatchesTheReferenceOnEveryTarget) {
 
 TEST(SplatRenderer, SimdDiscsMatchTheReferenceOnEveryTarget) {
   // Discs of every size, tilt and position, some clipped by the image's
-  // border: the SIMD rows must give the scalar reference's keys bit for bit.
+  // border or by the largest splat radius, some back-facing, some in front
+  // of the near plane or beyond the far one, at a pose that is not the
+  // identity: the SIMD projection of the discs and the SIMD rows must give
+  // the scalar reference's keys bit for bit.
   SurfelMap m;
   addRandomDiscs(m, 99, 3000, 1.2f, 0.9f, 0.4f, 2.0f, 0.002f, 0.05f, 1.6f);
+  addRandomDiscs(m, 5, 3001, 3.0f, 2.5f, 0.05f, 6.0f, 0.002f, 0.2f, 2.5f);
+  for (std::size_t i = 3000; i < m.slots(); i += 5) m.normal[i] = -m.normal[i];  // back-facing
+  Pose T = Pose::Identity();
+  T.linear() = Eigen::AngleAxisd(0.08, Eigen::Vector3d(-0.2, 1.0, 0.3).normalized()).toRotationMatrix();
+  T.translation() = Eigen::Vector3d(-0.03, 0.04, -0.05);
   RenderConfig scalar_cfg;
   scalar_cfg.simd = false;
-  const RenderedModel ref = SplatRenderer(scalar_cfg, kK, 100, 80).render(m, Pose::Identity(), SurfelFilter::All, 0, false);
+  const RenderedModel ref = SplatRenderer(scalar_cfg, kK, 100, 80).render(m, T, SurfelFilter::All, 0, false);
   ASSERT_GT(cv::countNonZero(ref.index >= 0), 6000);
   for (const std::int64_t target : hwy::SupportedAndGeneratedTargets()) {
     hwy::SetSupportedTargetsForTest(target);
-    const RenderedModel out = SplatRenderer(RenderConfig{}, kK, 100, 80).render(m, Pose::Identity(), SurfelFilter::All, 0, false);
+    const RenderedModel out = SplatRenderer(RenderConfig{}, kK, 100, 80).render(m, T, SurfelFilter::All, 0, false);
     int differ = 0;
     for (int v = 0; v < 80; ++v)
       for (int u = 0; u < 100; ++u) {
