@@ -69,7 +69,7 @@ void visitAll(Visitor& v, MapperConfig& c) {
   v.field("near", r.near, "metres", {0, 10, true});
   v.field("far", r.far, "metres; frustum culling distance", {0, 100, true});
   v.field("max_splat_radius_px", r.max_splat_radius_px, "largest projected disc radius (pixels)", {1, 64});
-  v.field("simd", r.simd, "SIMD ray-disc tests of each splatted disc's pixels and SIMD projection of the point index maps' surfel centres (false: the scalar references)");
+  v.field("simd", r.simd, "SIMD projection, ray-disc and depth tests of the splatted discs and SIMD projection of the point index maps' surfel centres (false: the scalar references)");
 
   v.section("tracker");
   auto& t = c.tracker;

@@ -21,7 +21,7 @@ struct RenderConfig {
   double near = 0.2;            ///< metres
   double far = 4.0;             ///< metres; culling distance
   int max_splat_radius_px = 6;  ///< clamp of a disc's projected radius at level 0
-  bool simd = true;             ///< a disc's pixels and the point index maps' centre projections in SIMD lanes (false: the scalar references)
+  bool simd = true;             ///< the discs' projection and pixels and the point index maps' centre projections in SIMD lanes (false: the scalar references)
 };
 
 enum class SurfelFilter {
