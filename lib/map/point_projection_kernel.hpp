@@ -21,22 +21,28 @@ struct PointProjection {
   int W, H;
 };
 
+/// A surfel's centre p and normal n (world frame) in the camera frame of c:
+/// three-term sums as a + (b + c), the order Eigen's fixed-size products and
+/// dot products sum in (the code before these kernels used them).
+inline void toCamera(const PointProjection& c, const float* p, const float* n, float pc[3], float nc[3]) {
+  const float* R = c.R;
+  for (int r = 0; r < 3; ++r) {
+    pc[r] = R[3 * r] * p[0] + (R[3 * r + 1] * p[1] + R[3 * r + 2] * p[2]) + c.t[r];
+    nc[r] = R[3 * r] * n[0] + (R[3 * r + 1] * n[1] + R[3 * r + 2] * n[2]);
+  }
+}
+
 /// The rule: a surfel (centre p, normal n, world frame) goes to the pixel its
 /// centre projects nearest to, when the centre lies between the near and far
 /// planes and the surfel faces the camera. Returns the row-major pixel, or -1
 /// when it is not drawn; `z` is the centre's depth.
 inline int projectPoint(const PointProjection& c, const float* p, const float* n, float& z) {
-  // Three-term sums as a + (b + c), the order Eigen's fixed-size products
-  // and dot products sum in (the code before this kernel used them).
-  const float* R = c.R;
-  const float x = R[0] * p[0] + (R[1] * p[1] + R[2] * p[2]) + c.t[0];
-  const float y = R[3] * p[0] + (R[4] * p[1] + R[5] * p[2]) + c.t[1];
-  z = R[6] * p[0] + (R[7] * p[1] + R[8] * p[2]) + c.t[2];
+  float pc[3], nc[3];
+  toCamera(c, p, n, pc, nc);
+  const float x = pc[0], y = pc[1], nx = nc[0], ny = nc[1], nz = nc[2];
+  z = pc[2];
   // Each test is written to fail on NaN, as the lanes' masks do.
   if (!(z >= c.near && z <= c.far)) return -1;
-  const float nx = R[0] * n[0] + (R[1] * n[1] + R[2] * n[2]);
-  const float ny = R[3] * n[0] + (R[4] * n[1] + R[5] * n[2]);
-  const float nz = R[6] * n[0] + (R[7] * n[1] + R[8] * n[2]);
   if (!(nx * x + (ny * y + nz * z) < 0.0f)) return -1;  // back-facing
   const float xf = c.fx * x / z + c.cx, yf = c.fy * y / z + c.cy;
   if (!(xf >= -0.5f && yf >= -0.5f)) return -1;
@@ -69,20 +75,13 @@ struct DiscBoxes {
 /// projected centre, clipped to the image. Writes entry k of out.
 inline void projectDisc(const PointProjection& c, float max_r, const float* p, const float* n, float r,
                         const DiscBoxes& out, std::size_t k) {
-  // Three-term sums as a + (b + c), as projectPoint.
-  const float* R = c.R;
-  const float x = R[0] * p[0] + (R[1] * p[1] + R[2] * p[2]) + c.t[0];
-  const float y = R[3] * p[0] + (R[4] * p[1] + R[5] * p[2]) + c.t[1];
-  const float z = R[6] * p[0] + (R[7] * p[1] + R[8] * p[2]) + c.t[2];
-  const float nx = R[0] * n[0] + (R[1] * n[1] + R[2] * n[2]);
-  const float ny = R[3] * n[0] + (R[4] * n[1] + R[5] * n[2]);
-  const float nz = R[6] * n[0] + (R[7] * n[1] + R[8] * n[2]);
-  out.c[0][k] = x;
-  out.c[1][k] = y;
-  out.c[2][k] = z;
-  out.n[0][k] = nx;
-  out.n[1][k] = ny;
-  out.n[2][k] = nz;
+  float pc[3], nc[3];
+  toCamera(c, p, n, pc, nc);
+  const float x = pc[0], y = pc[1], z = pc[2], nx = nc[0], ny = nc[1], nz = nc[2];
+  for (int a = 0; a < 3; ++a) {
+    out.c[a][k] = pc[a];
+    out.n[a][k] = nc[a];
+  }
   // Each test is written to fail on NaN, as the lanes' masks do; back-facing
   // discs are refused too (rayDiscDepth would reject every pixel).
   if (!(z >= c.near && z <= c.far && nx * x + (ny * y + nz * z) < 0.0f)) {

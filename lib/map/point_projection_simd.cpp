@@ -15,38 +15,49 @@ namespace instamap::map::detail {
 namespace HWY_NAMESPACE {
 namespace hn = hwy::HWY_NAMESPACE;
 
+/// toCamera (point_projection_kernel.hpp) for a lane's worth of surfels:
+/// their xyz triples gathered at element offsets ix (of x) from the position
+/// and normal arrays, three-term sums as a + (b + c). (Vectors are passed
+/// one by one: sizeless SVE vectors cannot live in arrays or structs.)
+template <class D, class VI, class V = hn::Vec<D>>
+HWY_INLINE void ToCamera(D d, const PointProjection& c, const float* position, const float* normal, VI ix, V& x, V& y,
+                         V& z, V& nx, V& ny, V& nz) {
+  const VI one = hn::Set(hn::DFromV<VI>(), 1);
+  const VI iy = hn::Add(ix, one), iz = hn::Add(iy, one);
+  const V px = hn::GatherIndex(d, position, ix), py = hn::GatherIndex(d, position, iy),
+          pz = hn::GatherIndex(d, position, iz);
+  const V qx = hn::GatherIndex(d, normal, ix), qy = hn::GatherIndex(d, normal, iy), qz = hn::GatherIndex(d, normal, iz);
+  const float* R = c.R;
+  auto row = [&](int r, V a, V b, V e) {
+    return hn::Add(hn::Mul(hn::Set(d, R[3 * r]), a),
+                   hn::Add(hn::Mul(hn::Set(d, R[3 * r + 1]), b), hn::Mul(hn::Set(d, R[3 * r + 2]), e)));
+  };
+  x = hn::Add(row(0, px, py, pz), hn::Set(d, c.t[0]));
+  y = hn::Add(row(1, px, py, pz), hn::Set(d, c.t[1]));
+  z = hn::Add(row(2, px, py, pz), hn::Set(d, c.t[2]));
+  nx = row(0, qx, qy, qz);
+  ny = row(1, qx, qy, qz);
+  nz = row(2, qx, qy, qz);
+}
+
 void ProjectPoints(const PointProjection& c, const float* position, const float* normal, const std::uint32_t* index,
                    std::size_t count, std::int32_t* pixel, float* depth) {
+  const PointProjection p = c;  // a local: the stores cannot alias it
   const hn::ScalableTag<float> d;
   const hn::RebindToSigned<decltype(d)> di;
   const std::size_t N = hn::Lanes(d);
-  const auto r0 = hn::Set(d, c.R[0]), r1 = hn::Set(d, c.R[1]), r2 = hn::Set(d, c.R[2]), r3 = hn::Set(d, c.R[3]),
-             r4 = hn::Set(d, c.R[4]), r5 = hn::Set(d, c.R[5]), r6 = hn::Set(d, c.R[6]), r7 = hn::Set(d, c.R[7]),
-             r8 = hn::Set(d, c.R[8]);
-  const auto t0 = hn::Set(d, c.t[0]), t1 = hn::Set(d, c.t[1]), t2 = hn::Set(d, c.t[2]);
   const auto fx = hn::Set(d, c.fx), fy = hn::Set(d, c.fy), cx = hn::Set(d, c.cx), cy = hn::Set(d, c.cy);
   const auto near = hn::Set(d, c.near), far = hn::Set(d, c.far), zero = hn::Zero(d), half = hn::Set(d, 0.5f),
              minus_half = hn::Set(d, -0.5f);
   const auto Wf = hn::Set(d, static_cast<float>(c.W)), Hf = hn::Set(d, static_cast<float>(c.H));
-  const auto W = hn::Set(di, c.W), none = hn::Set(di, -1), three = hn::Set(di, 3), one = hn::Set(di, 1),
-             two = hn::Set(di, 2);
+  const auto W = hn::Set(di, c.W), none = hn::Set(di, -1), three = hn::Set(di, 3);
   std::size_t k = 0;
   for (; k + N <= count; k += N) {
     // Element offsets of x (indices below INT32_MAX / 3: the caller checks).
     const auto ix = hn::Mul(hn::BitCast(di, hn::LoadU(hn::RebindToUnsigned<decltype(d)>(), index + k)), three);
-    const auto iy = hn::Add(ix, one), iz = hn::Add(ix, two);
-    const auto px = hn::GatherIndex(d, position, ix), py = hn::GatherIndex(d, position, iy),
-               pz = hn::GatherIndex(d, position, iz);
-    // a + (b + c), as the reference sums.
-    const auto x = hn::Add(hn::Add(hn::Mul(r0, px), hn::Add(hn::Mul(r1, py), hn::Mul(r2, pz))), t0);
-    const auto y = hn::Add(hn::Add(hn::Mul(r3, px), hn::Add(hn::Mul(r4, py), hn::Mul(r5, pz))), t1);
-    const auto z = hn::Add(hn::Add(hn::Mul(r6, px), hn::Add(hn::Mul(r7, py), hn::Mul(r8, pz))), t2);
+    hn::Vec<decltype(d)> x, y, z, nx, ny, nz;
+    ToCamera(d, p, position, normal, ix, x, y, z, nx, ny, nz);
     auto ok = hn::And(hn::Ge(z, near), hn::Le(z, far));
-    const auto nxw = hn::GatherIndex(d, normal, ix), nyw = hn::GatherIndex(d, normal, iy),
-               nzw = hn::GatherIndex(d, normal, iz);
-    const auto nx = hn::Add(hn::Mul(r0, nxw), hn::Add(hn::Mul(r1, nyw), hn::Mul(r2, nzw)));
-    const auto ny = hn::Add(hn::Mul(r3, nxw), hn::Add(hn::Mul(r4, nyw), hn::Mul(r5, nzw)));
-    const auto nz = hn::Add(hn::Mul(r6, nxw), hn::Add(hn::Mul(r7, nyw), hn::Mul(r8, nzw)));
     const auto facing = hn::Add(hn::Mul(nx, x), hn::Add(hn::Mul(ny, y), hn::Mul(nz, z)));
     ok = hn::And(ok, hn::Lt(facing, zero));
     // Lanes already refused may divide by zero or below; their results are not used.
@@ -67,37 +78,23 @@ void ProjectPoints(const PointProjection& c, const float* position, const float*
 
 void ProjectDiscs(const PointProjection& c, float max_r, const float* position, const float* normal, const float* radius,
                   const std::uint32_t* index, std::size_t count, const DiscBoxes& out) {
+  const PointProjection p = c;  // a local: the stores cannot alias it
   const hn::ScalableTag<float> d;
   const hn::RebindToSigned<decltype(d)> di;
   const std::size_t N = hn::Lanes(d);
-  const auto r0 = hn::Set(d, c.R[0]), r1 = hn::Set(d, c.R[1]), r2 = hn::Set(d, c.R[2]), r3 = hn::Set(d, c.R[3]),
-             r4 = hn::Set(d, c.R[4]), r5 = hn::Set(d, c.R[5]), r6 = hn::Set(d, c.R[6]), r7 = hn::Set(d, c.R[7]),
-             r8 = hn::Set(d, c.R[8]);
-  const auto t0 = hn::Set(d, c.t[0]), t1 = hn::Set(d, c.t[1]), t2 = hn::Set(d, c.t[2]);
   const auto fx = hn::Set(d, c.fx), fy = hn::Set(d, c.fy), cx = hn::Set(d, c.cx), cy = hn::Set(d, c.cy);
   const auto near = hn::Set(d, c.near), far = hn::Set(d, c.far), zero = hn::Zero(d), rmax = hn::Set(d, max_r);
   const auto Wf = hn::Set(d, static_cast<float>(c.W)), Hf = hn::Set(d, static_cast<float>(c.H)),
              last_u = hn::Set(d, static_cast<float>(c.W) - 1.0f), last_v = hn::Set(d, static_cast<float>(c.H) - 1.0f),
              fminus_one = hn::Set(d, -1.0f);
-  const auto three = hn::Set(di, 3), one = hn::Set(di, 1), two = hn::Set(di, 2), izero = hn::Zero(di),
-             minus_one = hn::Set(di, -1);
+  const auto three = hn::Set(di, 3), izero = hn::Zero(di), minus_one = hn::Set(di, -1);
   std::size_t k = 0;
   for (; k + N <= count; k += N) {
     const auto i = hn::BitCast(di, hn::LoadU(hn::RebindToUnsigned<decltype(d)>(), index + k));
     // Element offsets of x (indices below INT32_MAX / 3: the caller checks).
     const auto ix = hn::Mul(i, three);
-    const auto iy = hn::Add(ix, one), iz = hn::Add(ix, two);
-    const auto px = hn::GatherIndex(d, position, ix), py = hn::GatherIndex(d, position, iy),
-               pz = hn::GatherIndex(d, position, iz);
-    // a + (b + c), as the reference sums.
-    const auto x = hn::Add(hn::Add(hn::Mul(r0, px), hn::Add(hn::Mul(r1, py), hn::Mul(r2, pz))), t0);
-    const auto y = hn::Add(hn::Add(hn::Mul(r3, px), hn::Add(hn::Mul(r4, py), hn::Mul(r5, pz))), t1);
-    const auto z = hn::Add(hn::Add(hn::Mul(r6, px), hn::Add(hn::Mul(r7, py), hn::Mul(r8, pz))), t2);
-    const auto nxw = hn::GatherIndex(d, normal, ix), nyw = hn::GatherIndex(d, normal, iy),
-               nzw = hn::GatherIndex(d, normal, iz);
-    const auto nx = hn::Add(hn::Mul(r0, nxw), hn::Add(hn::Mul(r1, nyw), hn::Mul(r2, nzw)));
-    const auto ny = hn::Add(hn::Mul(r3, nxw), hn::Add(hn::Mul(r4, nyw), hn::Mul(r5, nzw)));
-    const auto nz = hn::Add(hn::Mul(r6, nxw), hn::Add(hn::Mul(r7, nyw), hn::Mul(r8, nzw)));
+    hn::Vec<decltype(d)> x, y, z, nx, ny, nz;
+    ToCamera(d, p, position, normal, ix, x, y, z, nx, ny, nz);
     hn::StoreU(x, d, out.c[0] + k);
     hn::StoreU(y, d, out.c[1] + k);
     hn::StoreU(z, d, out.c[2] + k);

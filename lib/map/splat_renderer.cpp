@@ -128,6 +128,11 @@ detail::PointProjection pointProjection(const Pose& T_wc, const Intrinsics& K, c
   return p;
 }
 
+/// Whether the projection lanes' 32-bit gather offsets (3 per surfel) reach
+/// every slot of the map; larger maps (over 715 million slots) take the
+/// references.
+bool gathersReach(const SurfelMap& map) { return map.slots() <= static_cast<std::size_t>(INT32_MAX / 3); }
+
 /// Draws the culled candidates by the point rule, inside a parallel region
 /// (an orphaned `omp for` over blocks): per block, `select(i)` picks the
 /// surfels to draw (a non-zero set mask), they are projected (in SIMD lanes
@@ -138,9 +143,7 @@ void drawPoints(const SurfelMap& map, const detail::PointProjection& P, const st
                 bool vectorised, const Select& select, const Keep& keep) {
   constexpr long kBlock = 512;
   const auto n = static_cast<long>(candidates.size());
-  // The lanes gather with 32-bit element offsets (3 per surfel): maps with
-  // more slots than those reach (over 715 million) take the reference.
-  const bool simd_slots = vectorised && map.slots() <= static_cast<std::size_t>(INT32_MAX / 3);
+  const bool simd_slots = vectorised && gathersReach(map);
   // Eigen::Vector3f is three packed floats: the arrays are xyz per surfel.
   const auto* position = reinterpret_cast<const float*>(map.position.data());
   const auto* normal = reinterpret_cast<const float*>(map.normal.data());
@@ -348,8 +351,7 @@ RenderedModel SplatRenderer::render(const SurfelMap& map, const Pose& T_wc, Surf
   const float max_r = static_cast<float>(config_.max_splat_radius_px);
   const auto n_cand = static_cast<long>(candidates_.size());
   const bool vectorised = config_.simd && simd::enabled();
-  // The lanes gather with 32-bit element offsets (3 per surfel), as in drawPoints.
-  const bool simd_slots = vectorised && map.slots() <= static_cast<std::size_t>(INT32_MAX / 3);
+  const bool simd_slots = vectorised && gathersReach(map);
   const auto* position = reinterpret_cast<const float*>(map.position.data());
   const auto* normal = reinterpret_cast<const float*>(map.normal.data());
 
