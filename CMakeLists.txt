@@ -14,6 +14,7 @@ option(INSTAMAP_NATIVE "Compile with -march=native (not for installed/distribute
 option(INSTAMAP_WERROR "Treat compiler warnings as errors" OFF)
 option(INSTAMAP_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(INSTAMAP_FUZZ "Build the libFuzzer targets in tests/fuzz (clang only; instruments the whole library)" OFF)
+option(INSTAMAP_PCH "Precompile the common third-party headers (build time only; no effect on the code)" ON)
 option(BUILD_SHARED_LIBS "Build instamap as a shared library" ON)
 set(INSTAMAP_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH
     "Folder with the real RGB-D sequences read by tests labelled 'realdata'")

@@ -10,3 +10,4 @@ add_executable(instamap_cli
 target_compile_definitions(instamap_cli PRIVATE INSTAMAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 set_target_properties(instamap_cli PROPERTIES OUTPUT_NAME instamap)
 target_link_libraries(instamap_cli PRIVATE instamap::instamap OpenMP::OpenMP_CXX instamap_strict_options)
+instamap_precompile(instamap_cli)

@@ -4,6 +4,21 @@ set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+
+# Precompiled headers (INSTAMAP_PCH): the standard, Eigen and OpenCV headers
+# almost every translation unit parses, about 2.5 s of each compile. Only a
+# build-time measure: every source still includes what it uses, and the
+# package consumer test compiles the installed headers without them. A source
+# with COMPILE_OPTIONS of its own must set SKIP_PRECOMPILE_HEADERS (GCC would
+# use the header's optimisation options for it: lib/CMakeLists.txt).
+set(INSTAMAP_PCH_HEADERS <algorithm> <cmath> <cstdint> <filesystem> <fstream> <map> <sstream> <string> <vector>
+    <Eigen/Core> <Eigen/Geometry> <opencv2/core.hpp> <opencv2/imgproc.hpp>)
+# instamap_precompile(<target> [HEADERS...]): the common list plus the given headers.
+function(instamap_precompile target)
+  if(INSTAMAP_PCH)
+    target_precompile_headers(${target} PRIVATE ${INSTAMAP_PCH_HEADERS} ${ARGN})
+  endif()
+endfunction()
 set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG" CACHE STRING "" FORCE)
 
 add_library(instamap_build_options INTERFACE)

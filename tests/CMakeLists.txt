@@ -5,11 +5,18 @@ target_include_directories(instamap_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_D
 target_link_libraries(instamap_test_support PUBLIC instamap::instamap GTest::gtest instamap_build_options)
 target_compile_definitions(instamap_test_support PUBLIC INSTAMAP_DATA_DIR="${INSTAMAP_DATA_DIR}")
 
-# instamap_test(<name> LABELS <labels...> SOURCES <files...>)
+# instamap_test(<name> [NO_PCH] LABELS <labels...> SOURCES <files...>)
+# The first test (test_util) precompiles the headers; the others reuse them
+# (same flags), unless NO_PCH (a test with other flags, e.g. PCL's).
 function(instamap_test name)
-  cmake_parse_arguments(T "" "ENV" "SOURCES;LABELS" ${ARGN})
+  cmake_parse_arguments(T "NO_PCH" "ENV" "SOURCES;LABELS" ${ARGN})
   add_executable(${name} ${T_SOURCES})
   target_link_libraries(${name} PRIVATE instamap_test_support GTest::gtest_main OpenMP::OpenMP_CXX)
+  if(name STREQUAL "test_util")
+    instamap_precompile(${name} <gtest/gtest.h>)
+  elseif(INSTAMAP_PCH AND NOT T_NO_PCH)
+    target_precompile_headers(${name} REUSE_FROM test_util)
+  endif()
   if(NOT T_ENV)
     set(T_ENV "INSTAMAP_TEST_ENV=none")
   endif()
@@ -54,7 +61,7 @@ instamap_test(test_browser LABELS browser SOURCES report/browser_test.cpp)
 target_compile_definitions(test_browser PRIVATE INSTAMAP_CLI="$<TARGET_FILE:instamap_cli>"
                            INSTAMAP_CHROMIUM="${INSTAMAP_CHROMIUM}")
 # Interoperability with PCL (its headers compile slowly: one small binary).
-instamap_test(test_pcl_interop LABELS unit SOURCES io/pcl_ply_test.cpp)
+instamap_test(test_pcl_interop NO_PCH LABELS unit SOURCES io/pcl_ply_test.cpp)
 target_include_directories(test_pcl_interop SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 target_compile_definitions(test_pcl_interop PRIVATE ${PCL_DEFINITIONS})
 target_link_libraries(test_pcl_interop PRIVATE ${PCL_LIBRARIES})
