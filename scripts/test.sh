@@ -9,6 +9,12 @@ root="$(cd "$(dirname "$0")/.." && pwd)"
 jobs="$(nproc)"
 "$root/scripts/install-deps.sh"
 
+# ctest -j N runs N tests at once, each with N OpenMP threads, on N cores:
+# threads that spin while they wait (libgomp's default) take the cores the
+# other tests need. Passive waiting took the Release ctest from 169 s to
+# 111 s on 2 cores (2026-12-20); it changes no result.
+export OMP_WAIT_POLICY=passive
+
 echo "== Release (-O3, -Werror)"
 "$root/scripts/build.sh" release
 (cd "$root/build/release" && ctest --output-on-failure -j "$jobs")
