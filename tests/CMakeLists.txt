@@ -1,5 +1,12 @@
 include(GoogleTest)
 
+# The sanitizer build compiles the tests themselves without optimisation (the
+# library keeps its -O1): their own code does little work at run time, and
+# -O0 compiles it faster.
+if(INSTAMAP_SANITIZE)
+  add_compile_options(-O0)
+endif()
+
 add_library(instamap_test_support STATIC support/test_support.cpp)
 target_include_directories(instamap_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(instamap_test_support PUBLIC instamap::instamap GTest::gtest instamap_build_options)
