@@ -13,7 +13,7 @@ option(INSTAMAP_BUILD_BENCH "Build the Google Benchmark programs in bench/" OFF)
 option(INSTAMAP_NATIVE "Compile with -march=native (not for installed/distributed builds)" OFF)
 option(INSTAMAP_WERROR "Treat compiler warnings as errors" OFF)
 option(INSTAMAP_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
-option(INSTAMAP_FUZZ "Build the libFuzzer targets in tests/fuzz (clang only; instruments the whole library)" OFF)
+option(INSTAMAP_FUZZ "Build the libFuzzer targets in tests/fuzz (clang only; instruments the parsers)" OFF)
 option(INSTAMAP_PCH "Precompile the common third-party headers (build time only; no effect on the code)" ON)
 option(BUILD_SHARED_LIBS "Build instamap as a shared library" ON)
 set(INSTAMAP_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH

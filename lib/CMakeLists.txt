@@ -127,6 +127,23 @@ set_source_files_properties(eval/reconstruction_error.cpp map/splat_simd.cpp map
                             map/splat_renderer.cpp map/surfel_fusion.cpp preprocess/frame_preprocessor.cpp
                             PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
 set_target_properties(instamap PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
+# The fuzz targets (tests/fuzz) link only the parsers of outside input and
+# what those call: 17 of the library's sources, so the fuzz build compiles
+# those, not all (fuzz.sh builds the fuzz targets only). A parser that comes
+# to call another source fails to link (an undefined reference): add the
+# source here.
+if(INSTAMAP_FUZZ)
+  add_library(instamap_parsers STATIC
+    core/camera.cpp util/json.cpp util/atomic_file.cpp util/input_file.cpp
+    io/image_file.cpp io/tum_list.cpp io/camera_config.cpp io/sequence.cpp io/trajectory_io.cpp
+    io/predictions.cpp io/ply.cpp io/ply_header.cpp io/surfel_ply.cpp io/ycb_video.cpp
+    pipeline/config.cpp tracking/rgb_features.cpp tracking/rgb_weight.cpp)
+  target_include_directories(instamap_parsers PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} PUBLIC ${PROJECT_SOURCE_DIR}/include)
+  target_link_libraries(instamap_parsers
+    PUBLIC Eigen3::Eigen opencv_core opencv_imgproc opencv_imgcodecs
+    PRIVATE hwy::hwy OpenMP::OpenMP_CXX PkgConfig::MATIO ZLIB::ZLIB instamap_strict_options)
+  instamap_precompile(instamap_parsers)
+endif()
 # Clang 14 crashes (X86 instruction selection in the AVX3 variant) compiling the
 # Gauss-Newton rows with debug info and the fuzz build's sanitizers together;
 # without debug info for this one file it compiles. The fuzz targets do not run it.

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Builds the libFuzzer targets (clang, ASan + UBSan, coverage-instrumented
-# library) into build/fuzz and runs each for a bounded time on a working copy
+# parsers) into build/fuzz and runs each for a bounded time on a working copy
 # of its seed corpus (tests/fuzz/corpus/<target>, plus generated binary seeds).
 # The targets run in $(nproc) parallel queues.
 # Fails on the first crash, leak, timeout or out-of-memory; the input that
