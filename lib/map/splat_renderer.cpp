@@ -233,23 +233,54 @@ void SplatRenderer::cull(const SurfelMap& map, const Pose& T_wc, RenderedModel& 
     if (n.dot(forward) < 0) n = -n;  // inward
     add(n, c);
   }
-  candidates_.clear();
-  map.collectInPlanes(planes, candidates_);
-  out.surfels_considered = candidates_.size();
-  // In memory order: the cells hand out their surfels in no particular
-  // order, and reading the surfel arrays in that order costs a cache miss
-  // per array and surfel. A bit per slot (an array that stays in cache)
-  // sorts them in O(slots / 64 + candidates).
+  // The candidates in memory order: the cells hand out their surfels in no
+  // particular order, and reading the surfel arrays in that order costs a
+  // cache miss per array and surfel. Each thread marks the surfels of the
+  // cells it takes in a bit per slot (an array that stays in cache);
+  // the marks are then merged and read out in slot order, each thread a
+  // range of words: O(slots / 64 + candidates), in parallel.
   const std::size_t words = (map.slots() + 63) / 64;
-  seen_.assign(words, 0);
-  for (const std::uint32_t i : candidates_) seen_[i >> 6] |= std::uint64_t{1} << (i & 63);
-  std::size_t k = 0;
-  for (std::size_t w = 0; w < words; ++w) {
-    for (std::uint64_t bits = seen_[w]; bits; bits &= bits - 1) {
-      candidates_[k++] = static_cast<std::uint32_t>(64 * w + static_cast<std::size_t>(__builtin_ctzll(bits)));
+  const std::size_t buckets = map.cellBuckets();
+  const auto max_threads = static_cast<std::size_t>(omp_get_max_threads());
+  if (marks_.size() < max_threads) marks_.resize(max_threads);
+  mark_counts_.assign(max_threads + 1, 0);
+#pragma omp parallel
+  {
+    const auto t = static_cast<std::size_t>(omp_get_thread_num());
+    const auto nt = static_cast<std::size_t>(omp_get_num_threads());
+    std::vector<std::uint64_t>& mine = marks_[t];
+    mine.assign(words, 0);
+    // In chunks handed out as threads come free: the cells are not spread
+    // evenly over the buckets (an integer key hashes to itself).
+    constexpr std::size_t kChunk = 2048;
+#pragma omp for schedule(dynamic)
+    for (long chunk = 0; chunk < static_cast<long>((buckets + kChunk - 1) / kChunk); ++chunk) {
+      const auto first = static_cast<std::size_t>(chunk) * kChunk;
+      map.markInPlanes(planes, mine.data(), first, first + kChunk);
+    }
+    const std::size_t w0 = words * t / nt, w1 = words * (t + 1) / nt;
+    std::size_t count = 0;
+    for (std::size_t w = w0; w < w1; ++w) {
+      std::uint64_t bits = marks_[0][w];
+      for (std::size_t k = 1; k < nt; ++k) bits |= marks_[k][w];
+      marks_[0][w] = bits;
+      count += static_cast<std::size_t>(__builtin_popcountll(bits));
+    }
+    mark_counts_[t + 1] = count;
+#pragma omp barrier
+#pragma omp single
+    {
+      for (std::size_t k = 0; k < nt; ++k) mark_counts_[k + 1] += mark_counts_[k];
+      candidates_.resize(mark_counts_[nt]);
+    }
+    std::size_t k = mark_counts_[t];
+    for (std::size_t w = w0; w < w1; ++w) {
+      for (std::uint64_t bits = marks_[0][w]; bits; bits &= bits - 1) {
+        candidates_[k++] = static_cast<std::uint32_t>(64 * w + static_cast<std::size_t>(__builtin_ctzll(bits)));
+      }
     }
   }
-  candidates_.resize(k);
+  out.surfels_considered = candidates_.size();
 }
 
 RenderedModel SplatRenderer::renderPoints(const SurfelMap& map, const Pose& T_wc, SurfelFilter filter, int now) const {

@@ -160,10 +160,10 @@ FusionStats SurfelFusion::fuse(SurfelMap& map, const preprocess::FramePyramid& f
   const preprocess::Level& L0 = frame.levels[0];
   const Intrinsics& K = L0.K;
   const int W = frame.raw_depth.cols, H = frame.raw_depth.rows, N = W * H;
-  candidate_.assign(static_cast<std::size_t>(N), kNone);
-  target_px_.assign(static_cast<std::size_t>(N), -1);
-  doomed_.assign(static_cast<std::size_t>(N), kNone);
-  merged_.assign(static_cast<std::size_t>(N), -1);
+  candidate_.resize(static_cast<std::size_t>(N));
+  target_px_.resize(static_cast<std::size_t>(N));
+  doomed_.resize(static_cast<std::size_t>(N));
+  merged_.resize(static_cast<std::size_t>(N));
   // A surfel of the index map sits at exactly one pixel, so its owner is
   // kept at that pixel: pixel-local, not at a scattered surfel slot.
   if (owner_size_ != static_cast<std::size_t>(N)) {
@@ -171,8 +171,16 @@ FusionStats SurfelFusion::fuse(SurfelMap& map, const preprocess::FramePyramid& f
     owner_size_ = static_cast<std::size_t>(N);
   }
   std::atomic<std::uint64_t>* owner = owner_.get();
+  // The per-pixel planes start empty (filled in parallel: 7 MB at 640x480).
 #pragma omp parallel for schedule(static)
-  for (int k = 0; k < N; ++k) owner[k].store(kNoOwner, std::memory_order_relaxed);
+  for (int k = 0; k < N; ++k) {
+    const auto px = static_cast<std::size_t>(k);
+    owner[k].store(kNoOwner, std::memory_order_relaxed);
+    candidate_[px] = kNone;
+    target_px_[px] = -1;
+    doomed_[px] = kNone;
+    merged_[px] = -1;
+  }
   const Eigen::Matrix3f R = T.linear().cast<float>();
   const Eigen::Vector3f t = T.translation().cast<float>();
   const float fx = static_cast<float>(K.fx), fy = static_cast<float>(K.fy), cx = static_cast<float>(K.cx),

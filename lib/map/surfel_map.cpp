@@ -161,19 +161,23 @@ void SurfelMap::collectInBox(const Eigen::Vector3f& lo, const Eigen::Vector3f& h
       }
 }
 
-void SurfelMap::collectInPlanes(const std::vector<Eigen::Vector4f>& planes, std::vector<std::uint32_t>& out) const {
+void SurfelMap::markInPlanes(const std::vector<Eigen::Vector4f>& planes, std::uint64_t* bits, std::size_t first_bucket,
+                             std::size_t last_bucket) const {
   const float cs = static_cast<float>(config_.cell_size);
   const float cell_radius = 0.8660254f * cs;  // half the cell's diagonal
-  for (const auto& [key, list] : cells_) {
-    const Eigen::Vector3f centre = (cellCoords(key).cast<float>().array() + 0.5f).matrix() * cs;
-    bool inside = true;
-    for (const auto& pl : planes) {
-      if (pl.head<3>().dot(centre) + pl.w() < -cell_radius) {
-        inside = false;
-        break;
+  for (std::size_t b = first_bucket; b < std::min(last_bucket, cells_.bucket_count()); ++b) {
+    for (auto it = cells_.begin(b); it != cells_.end(b); ++it) {
+      const Eigen::Vector3f centre = (cellCoords(it->first).cast<float>().array() + 0.5f).matrix() * cs;
+      bool inside = true;
+      for (const auto& pl : planes) {
+        if (pl.head<3>().dot(centre) + pl.w() < -cell_radius) {
+          inside = false;
+          break;
+        }
       }
+      if (!inside) continue;
+      for (const std::uint32_t i : it->second) bits[i >> 6] |= std::uint64_t{1} << (i & 63);
     }
-    if (inside) out.insert(out.end(), list.begin(), list.end());
   }
 }
 

@@ -60,6 +60,50 @@ TEST(SurfelMap, SpatialIndexFollowsMovesAndRemovals) {
   EXPECT_EQ(cellCoords(cellKey({-3, 7, -1000})), Eigen::Vector3i(-3, 7, -1000));
 }
 
+/// The cells inside planes, marked a bit per slot: exactly the surfels of the
+/// cells whose bounding sphere is not outside a plane, and the same set when
+/// the buckets are shared out in parts (as the renderer's threads do).
+TEST(SurfelMap, MarksTheSurfelsOfTheCellsInsideThePlanes) {
+  SurfelMap m;  // 0.4 m cells
+  std::vector<float> xs;
+  for (int i = 0; i < 300; ++i) {
+    const float x = -6.0f + 0.04f * static_cast<float>(i);
+    xs.push_back(x);
+    m.add(at(x, 0.1f * static_cast<float>(i % 7), 0.2f));
+  }
+  // The half-space x >= 0.5 and the slab x <= 3.
+  const std::vector<Eigen::Vector4f> planes{{1, 0, 0, -0.5f}, {-1, 0, 0, 3.0f}};
+  const std::size_t words = (m.slots() + 63) / 64;
+  std::vector<std::uint64_t> all(words, 0);
+  m.markInPlanes(planes, all.data(), 0, m.cellBuckets());
+  const float cs = static_cast<float>(m.config().cell_size), half_diagonal = 0.8660254f * cs;
+  std::size_t marked = 0;
+  for (std::size_t i = 0; i < m.slots(); ++i) {
+    const Eigen::Vector3f centre = (cellCoords(cellOf(m.position[i], cs)).cast<float>().array() + 0.5f).matrix() * cs;
+    const bool inside = centre.x() - 0.5f >= -half_diagonal && 3.0f - centre.x() >= -half_diagonal;
+    const bool bit = (all[i >> 6] >> (i & 63)) & 1u;
+    EXPECT_EQ(bit, inside) << "surfel at x = " << xs[i];
+    marked += bit ? 1 : 0;
+  }
+  EXPECT_GT(marked, 50u);
+  EXPECT_LT(marked, 150u);
+  // Three parts of the buckets mark the same surfels, each once.
+  std::vector<std::uint64_t> parts(words, 0);
+  const std::size_t B = m.cellBuckets();
+  std::size_t in_parts = 0;
+  for (std::size_t p = 0; p < 3; ++p) {
+    std::vector<std::uint64_t> part(words, 0);
+    m.markInPlanes(planes, part.data(), B * p / 3, B * (p + 1) / 3);
+    for (std::size_t w = 0; w < words; ++w) {
+      EXPECT_EQ(parts[w] & part[w], 0u) << "a surfel marked by two parts";
+      parts[w] |= part[w];
+      in_parts += static_cast<std::size_t>(__builtin_popcountll(part[w]));
+    }
+  }
+  EXPECT_EQ(parts, all);
+  EXPECT_EQ(in_parts, marked);
+}
+
 TEST(SurfelMap, StaleUnstableSurfelsGoAfterTheTimeout) {
   SurfelMap m;  // timeout 20, stable above 10
   const auto u = static_cast<std::size_t>(m.add(at(0, 0, 0, 1.0f, 0)));

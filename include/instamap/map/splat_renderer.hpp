@@ -109,7 +109,8 @@ private:
   /// without a locked compare-exchange per drawn pixel.
   mutable std::vector<std::unique_ptr<std::uint64_t[]>> zbuffers_;
   mutable std::vector<std::uint32_t> candidates_;
-  mutable std::vector<std::uint64_t> seen_;  ///< cull(): a bit per slot, to put candidates_ in memory order
+  mutable std::vector<std::vector<std::uint64_t>> marks_;  ///< cull(): a bit per slot and thread, to put candidates_ in memory order
+  mutable std::vector<std::size_t> mark_counts_;            ///< cull(): candidates before each thread's range of words
   std::vector<float> ray_x_, ray_y_;  ///< (x - cx) / fx per column, (y - cy) / fy per row
 };
 

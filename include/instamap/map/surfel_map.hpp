@@ -96,9 +96,15 @@ public:
 
   /// Surfel indices whose cells overlap the axis-aligned box [lo, hi].
   void collectInBox(const Eigen::Vector3f& lo, const Eigen::Vector3f& hi, std::vector<std::uint32_t>& out) const;
-  /// Surfel indices whose cells may intersect the convex region where every
-  /// plane (n, d) has n . x + d >= 0 (cells tested by their bounding sphere).
-  void collectInPlanes(const std::vector<Eigen::Vector4f>& planes, std::vector<std::uint32_t>& out) const;
+  /// Sets bit i of `bits` (a bit per slot: (slots() + 63) / 64 words) for
+  /// each surfel i whose cell may intersect the convex region where every
+  /// plane (n, d) has n . x + d >= 0 (cells tested by their bounding sphere),
+  /// looking only at the cells in buckets [first_bucket, last_bucket) of
+  /// cells(), so that threads can share the cells (see cellBuckets()).
+  void markInPlanes(const std::vector<Eigen::Vector4f>& planes, std::uint64_t* bits, std::size_t first_bucket,
+                    std::size_t last_bucket) const;
+  /// The number of buckets of cells(), for markInPlanes().
+  std::size_t cellBuckets() const { return cells_.bucket_count(); }
   /// Cells and their members (read-only).
   const std::unordered_map<CellKey, std::vector<std::uint32_t>>& cells() const { return cells_; }
 
