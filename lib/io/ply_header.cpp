@@ -125,19 +125,36 @@ PlyHeader readPlyHeader(std::istream& in, const std::filesystem::path& file) {
 
 namespace {
 
-/// One binary little-endian scalar of PLY type `t` as a double.
-double readScalar(const char* p, const std::string& t) {
+/// The PLY scalar types, named once per property rather than per value.
+enum class Scalar { Int8, UInt8, Int16, UInt16, Int32, UInt32, Float32, Float64 };
+
+Scalar scalarOf(const std::string& t) {
+  if (t == "char" || t == "int8") return Scalar::Int8;
+  if (t == "uchar" || t == "uint8") return Scalar::UInt8;
+  if (t == "short" || t == "int16") return Scalar::Int16;
+  if (t == "ushort" || t == "uint16") return Scalar::UInt16;
+  if (t == "int" || t == "int32") return Scalar::Int32;
+  if (t == "uint" || t == "uint32") return Scalar::UInt32;
+  if (t == "float" || t == "float32") return Scalar::Float32;
+  return Scalar::Float64;
+}
+
+/// One binary little-endian scalar of type `t` as a double.
+double readScalar(const char* p, Scalar t) {
   auto get = [p](auto v) {
     std::memcpy(&v, p, sizeof v);
     return static_cast<double>(v);
   };
-  if (t == "char" || t == "int8") return get(std::int8_t{});
-  if (t == "uchar" || t == "uint8") return get(std::uint8_t{});
-  if (t == "short" || t == "int16") return get(std::int16_t{});
-  if (t == "ushort" || t == "uint16") return get(std::uint16_t{});
-  if (t == "int" || t == "int32") return get(std::int32_t{});
-  if (t == "uint" || t == "uint32") return get(std::uint32_t{});
-  if (t == "float" || t == "float32") return get(float{});
+  switch (t) {
+    case Scalar::Int8: return get(std::int8_t{});
+    case Scalar::UInt8: return get(std::uint8_t{});
+    case Scalar::Int16: return get(std::int16_t{});
+    case Scalar::UInt16: return get(std::uint16_t{});
+    case Scalar::Int32: return get(std::int32_t{});
+    case Scalar::UInt32: return get(std::uint32_t{});
+    case Scalar::Float32: return get(float{});
+    case Scalar::Float64: break;
+  }
   return get(double{});
 }
 
@@ -161,7 +178,9 @@ namespace {
 class VertexRows {
 public:
   VertexRows(std::istream& in, const PlyHeader& h, const std::filesystem::path& file)
-      : in_(in), h_(h), file_(file), row_(h.vertex_record), vals_(h.vertex.size()) {}
+      : in_(in), h_(h), file_(file), row_(h.vertex_record), vals_(h.vertex.size()) {
+    for (const PlyProperty& p : h.vertex) types_.push_back(scalarOf(p.type));
+  }
   void next(std::size_t i) {
     if (h_.ascii) {
       for (auto& v : vals_) {
@@ -176,7 +195,7 @@ public:
   }
   double value(int k) const {
     const std::size_t j = static_cast<std::size_t>(k);
-    return h_.ascii ? vals_[j] : readScalar(row_.data() + h_.vertex[j].offset, h_.vertex[j].type);
+    return h_.ascii ? vals_[j] : readScalar(row_.data() + h_.vertex[j].offset, types_[j]);
   }
 
 private:
@@ -188,6 +207,7 @@ private:
   const std::filesystem::path& file_;
   std::vector<char> row_;
   std::vector<double> vals_;
+  std::vector<Scalar> types_;  ///< of each vertex property
 };
 
 bool finiteCoordinate(double v) { return std::isfinite(v) && std::abs(v) <= 3e38; }
@@ -235,6 +255,7 @@ std::vector<Eigen::Vector3i> readPlyFaces(std::istream& in, const PlyHeader& h, 
   std::vector<Eigen::Vector3i> faces;
   faces.reserve(h.faces);
   const std::size_t cs = plyTypeSize(h.face_count_type), is = plyTypeSize(h.face_index_type);
+  const Scalar count_type = scalarOf(h.face_count_type), index_type = scalarOf(h.face_index_type);
   for (std::size_t i = 0; i < h.faces; ++i) {
     double n = 0, idx[3] = {0, 0, 0};
     bool ok = true;
@@ -245,12 +266,12 @@ std::vector<Eigen::Vector3i> readPlyFaces(std::istream& in, const PlyHeader& h, 
       char buf[8];
       in.read(buf, static_cast<std::streamsize>(cs));
       ok = static_cast<bool>(in);
-      if (ok) n = readScalar(buf, h.face_count_type);
+      if (ok) n = readScalar(buf, count_type);
       ok = ok && n == 3;
       for (int k = 0; ok && k < 3; ++k) {
         in.read(buf, static_cast<std::streamsize>(is));
         ok = static_cast<bool>(in);
-        if (ok) idx[k] = readScalar(buf, h.face_index_type);
+        if (ok) idx[k] = readScalar(buf, index_type);
       }
     }
     if (!ok) throw InputError(file, "face " + std::to_string(i) + ": truncated, or not a triangle");
