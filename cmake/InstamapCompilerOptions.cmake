@@ -8,16 +8,27 @@ set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 # Precompiled headers (INSTAMAP_PCH): the standard, Eigen and OpenCV headers
 # almost every translation unit parses, about 2.5 s of each compile. Only a
 # build-time measure: every source still includes what it uses, and the
-# package consumer test compiles the installed headers without them. A source
-# with COMPILE_OPTIONS of its own must set SKIP_PRECOMPILE_HEADERS (GCC would
-# use the header's optimisation options for it: lib/CMakeLists.txt).
+# package consumer test compiles the installed headers without them.
 set(INSTAMAP_PCH_HEADERS <algorithm> <cmath> <cstdint> <filesystem> <fstream> <map> <sstream> <string> <vector>
     <Eigen/Core> <Eigen/Geometry> <opencv2/core.hpp> <opencv2/imgproc.hpp>)
-# instamap_precompile(<target> [HEADERS...]): the common list plus the given headers.
+# instamap_precompile(<target> [HEADERS...]): the common list plus the given
+# headers. Call it after the target's per-source COMPILE_OPTIONS: a source with
+# options of its own is compiled without the header, because GCC 12 uses the
+# header's optimisation options for it instead (measured: the AVX2 variants
+# contracted into FMAs again despite -ffp-contract=off, and the Python masks
+# lost their vectorisation without -fno-trapping-math).
 function(instamap_precompile target)
-  if(INSTAMAP_PCH)
-    target_precompile_headers(${target} PRIVATE ${INSTAMAP_PCH_HEADERS} ${ARGN})
+  if(NOT INSTAMAP_PCH)
+    return()
   endif()
+  target_precompile_headers(${target} PRIVATE ${INSTAMAP_PCH_HEADERS} ${ARGN})
+  get_target_property(_sources ${target} SOURCES)
+  foreach(_source ${_sources})
+    get_source_file_property(_options ${_source} COMPILE_OPTIONS)
+    if(_options)
+      set_source_files_properties(${_source} PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
+    endif()
+  endforeach()
 endfunction()
 set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG" CACHE STRING "" FORCE)
 

@@ -117,15 +117,6 @@ set_source_files_properties(eval/reconstruction_error.cpp PROPERTIES COMPILE_OPT
 set_source_files_properties(map/splat_simd.cpp map/point_projection_simd.cpp map/fusion_association_simd.cpp map/splat_renderer.cpp
                             map/surfel_fusion.cpp preprocess/pyramid_simd.cpp preprocess/frame_preprocessor.cpp
                             PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
-instamap_precompile(instamap)
-# Not for a source with options of its own: GCC 12 compiles it with the
-# precompiled header's optimisation options instead (measured: the AVX2
-# variants contracted into FMAs again despite -ffp-contract=off, and the
-# Python masks lost their vectorisation without -fno-trapping-math).
-set_source_files_properties(eval/reconstruction_error.cpp map/splat_simd.cpp map/point_projection_simd.cpp map/fusion_association_simd.cpp
-                            preprocess/pyramid_simd.cpp preprocess/bilateral_simd.cpp tracking/gauss_newton_simd.cpp
-                            map/splat_renderer.cpp map/surfel_fusion.cpp preprocess/frame_preprocessor.cpp
-                            PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
 set_target_properties(instamap PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
 # The fuzz targets (tests/fuzz) link only the parsers of outside input and
 # what those call: 17 of the library's sources, so the fuzz build compiles
@@ -142,11 +133,15 @@ if(INSTAMAP_FUZZ)
   target_link_libraries(instamap_parsers
     PUBLIC Eigen3::Eigen opencv_core opencv_imgproc opencv_imgcodecs
     PRIVATE hwy::hwy OpenMP::OpenMP_CXX PkgConfig::MATIO ZLIB::ZLIB instamap_strict_options)
-  instamap_precompile(instamap_parsers)
 endif()
 # Clang 14 crashes (X86 instruction selection in the AVX3 variant) compiling the
 # Gauss-Newton rows with debug info and the fuzz build's sanitizers together;
 # without debug info for this one file it compiles. The fuzz targets do not run it.
 if(INSTAMAP_FUZZ AND CMAKE_CXX_COMPILER_ID MATCHES "Clang" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 15)
   set_source_files_properties(tracking/gauss_newton_simd.cpp PROPERTIES COMPILE_OPTIONS "-g0")
+endif()
+# After every per-source option above (instamap_precompile skips those sources).
+instamap_precompile(instamap)
+if(INSTAMAP_FUZZ)
+  instamap_precompile(instamap_parsers)
 endif()

@@ -25,8 +25,7 @@ pybind11_add_module(_instamap MODULE NO_EXTRAS src/module.cpp src/sequence.cpp s
 target_link_libraries(_instamap PRIVATE instamap::instamap OpenMP::OpenMP_CXX instamap_build_options)
 # The mask conversion's selects vectorise only when float compares may not trap
 # (no change to any result: nothing here reads floating-point exception flags).
-set_source_files_properties(src/masks.cpp PROPERTIES COMPILE_OPTIONS -fno-trapping-math
-                            SKIP_PRECOMPILE_HEADERS ON)  # its own options (lib/CMakeLists.txt)
+set_source_files_properties(src/masks.cpp PROPERTIES COMPILE_OPTIONS -fno-trapping-math)
 instamap_precompile(_instamap <pybind11/pybind11.h> <pybind11/numpy.h> <pybind11/stl.h>)
 set_target_properties(_instamap PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${pkg_dir})
 set(py_sources instamap/__init__.py instamap/eval.py)
