@@ -2,7 +2,7 @@
 # Builds the libFuzzer targets (clang, ASan + UBSan, coverage-instrumented
 # parsers) into build/fuzz and runs each for a bounded time on a working copy
 # of its seed corpus (tests/fuzz/corpus/<target>, plus generated binary seeds).
-# The targets run in $(nproc) parallel queues.
+# The targets run in FUZZ_QUEUES parallel queues (default $(nproc)).
 # Fails on the first crash, leak, timeout or out-of-memory; the input that
 # caused it is left in build/fuzz/artifacts/.
 #   scripts/fuzz.sh [SECONDS_PER_TARGET] [TARGET...]     (default 25 s, all targets)
@@ -24,7 +24,7 @@ cmake --build "$build" --parallel "$(nproc)" --target fuzz_make_seeds "${targets
 mkdir -p "$build/artifacts"
 export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:allocator_may_return_null=1"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
-queues="$(nproc)"
+queues="${FUZZ_QUEUES:-$(nproc)}"
 for t in "${targets[@]}"; do
   corpus="$build/corpus/$t"
   mkdir -p "$corpus"
@@ -32,40 +32,37 @@ for t in "${targets[@]}"; do
   cp -n "$root/tests/fuzz/corpus/$t/"* "$corpus/" 2>/dev/null || true
   [ -d "$build/seeds/$t" ] && cp -n "$build/seeds/$t/"* "$corpus/" 2>/dev/null || true
 done
-# One libFuzzer process is single-threaded: the targets run in $(nproc) queues,
-# each target still for the full SECONDS. A queue stops at its first finding.
+# One libFuzzer process is single-threaded: the targets run in parallel
+# queues, each target still for the full SECONDS. Every target runs; each
+# finding is reported at the end.
 run_queue() {
   local q="$1" i t
   for ((i = q; i < ${#targets[@]}; i += queues)); do
     t="${targets[$i]}"
-    if ! "$build/tests/fuzz/fuzz_$t" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -max_len=65536 \
-         -print_final_stats=1 -artifact_prefix="$build/artifacts/${t}-" "$build/corpus/$t" \
-         >"$build/fuzz_$t.log" 2>&1; then
-      echo "$t" >"$build/queue-$q.failed"
-      return 1
-    fi
+    "$build/tests/fuzz/fuzz_$t" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -max_len=65536 \
+      -print_final_stats=1 -artifact_prefix="$build/artifacts/${t}-" "$build/corpus/$t" \
+      >"$build/fuzz_$t.log" 2>&1 || echo "$t" >"$build/fuzz_$t.failed"
   done
 }
 echo "== ${#targets[@]} targets for ${seconds} s each, ${queues} at a time"
-rm -f "$build"/queue-*.failed
+rm -f "$build"/fuzz_*.failed
 pids=()
 for ((q = 0; q < queues && q < ${#targets[@]}; ++q)); do
   run_queue "$q" &
   pids+=("$!")
 done
+for pid in "${pids[@]}"; do wait "$pid"; done
 status=0
-for pid in "${pids[@]}"; do wait "$pid" || status=1; done
 for t in "${targets[@]}"; do
   log="$build/fuzz_$t.log"
   [ -f "$log" ] || continue
   echo "fuzz_$t: $(grep -E "stat::number_of_executed_units|stat::peak_rss_mb" "$log" | tr '\n' ' ')"
 done
-if [ "$status" -ne 0 ]; then
-  for f in "$build"/queue-*.failed; do
-    t="$(cat "$f")"
-    tail -n 60 "$build/fuzz_$t.log"
-    echo "fuzz_$t: FAILED (input in $build/artifacts/)" >&2
-  done
-  exit 1
-fi
+for t in "${targets[@]}"; do
+  [ -f "$build/fuzz_$t.failed" ] || continue
+  tail -n 60 "$build/fuzz_$t.log"
+  echo "fuzz_$t: FAILED (input in $build/artifacts/)" >&2
+  status=1
+done
+[ "$status" -eq 0 ] || exit 1
 echo "fuzz: ${#targets[@]} targets, ${seconds} s each, no finding"
