@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <array>
+#include <numeric>
 
 namespace instamap::map {
 
@@ -179,6 +181,140 @@ void SurfelMap::markInPlanes(const std::vector<Eigen::Vector4f>& planes, std::ui
       for (const std::uint32_t i : it->second) bits[i >> 6] |= std::uint64_t{1} << (i & 63);
     }
   }
+}
+
+namespace {
+
+/// Spreads the low 21 bits of x to every third bit (Morton interleaving).
+std::uint64_t spreadBits3(std::uint64_t x) {
+  x &= 0x1FFFFF;
+  x = (x | x << 32) & 0x1F00000000FFFFull;
+  x = (x | x << 16) & 0x1F0000FF0000FFull;
+  x = (x | x << 8) & 0x100F00F00F00F00Full;
+  x = (x | x << 4) & 0x10C30C30C30C30C3ull;
+  x = (x | x << 2) & 0x1249249249249249ull;
+  return x;
+}
+
+}  // namespace
+
+std::uint64_t mortonCode(std::uint32_t x, std::uint32_t y, std::uint32_t z) {
+  return spreadBits3(x) | spreadBits3(y) << 1 | spreadBits3(z) << 2;
+}
+
+void SurfelMap::reorder(std::vector<std::int64_t>* mapping) {
+  const std::size_t n_slots = slots();
+  // Cells in Morton order of their (biased) coordinates.
+  std::vector<std::pair<std::uint64_t, std::vector<std::uint32_t>*>> cells;
+  cells.reserve(cells_.size());
+  for (auto& [key, list] : cells_) {
+    const auto u = [&](int shift) { return static_cast<std::uint32_t>((key >> shift) & ((1 << 21) - 1)); };
+    cells.emplace_back(mortonCode(u(42), u(21), u(0)), &list);
+  }
+  std::sort(cells.begin(), cells.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  std::vector<std::size_t> start(cells.size() + 1, 0);
+  for (std::size_t c = 0; c < cells.size(); ++c) start[c + 1] = start[c] + cells[c].second->size();
+  const std::size_t n = start.back();
+  // Inside each cell, its surfels by blocks of 1/8 of the cell in Morton
+  // order (a counting sort; inside a block, in their old order).
+  ReorderScratch& sc = reorder_scratch_;
+  const auto reserve = [n](auto& v) {
+    if (v.capacity() < n) v.reserve(n + n / 4);  // room to grow before the next reorder
+  };
+  std::vector<std::uint32_t>& old_of_new = sc.old_of_new;
+  reserve(old_of_new);
+  old_of_new.resize(n);
+  const float cs = static_cast<float>(config_.cell_size), scale = 8.0f / cs;
+  const auto n_cells = static_cast<long>(cells.size());
+  constexpr std::size_t kBlocks = 512;
+#pragma omp parallel
+  {
+    std::vector<std::uint16_t> block;
+    std::array<std::uint32_t, kBlocks + 1> count;
+#pragma omp for schedule(dynamic, 1)
+    for (long c = 0; c < n_cells; ++c) {
+      const auto& list = *cells[static_cast<std::size_t>(c)].second;
+      const Eigen::Vector3f origin = cellCoords(cell_[list.front()]).cast<float>() * cs;
+      block.resize(list.size());
+      count.fill(0);
+      for (std::size_t k = 0; k < list.size(); ++k) {
+        const Eigen::Vector3f q = (position[list[k]] - origin) * scale;
+        const auto g = [](float v) { return static_cast<std::uint32_t>(v > 0.0f ? std::min(v, 7.0f) : 0.0f); };
+        block[k] = static_cast<std::uint16_t>(mortonCode(g(q.x()), g(q.y()), g(q.z())));
+        ++count[block[k] + 1];
+      }
+      for (std::size_t b = 0; b < kBlocks; ++b) count[b + 1] += count[b];
+      const std::size_t first = start[static_cast<std::size_t>(c)];
+      for (std::size_t k = 0; k < list.size(); ++k) old_of_new[first + count[block[k]]++] = list[k];
+    }
+  }
+  std::vector<std::uint32_t>& new_of_old = sc.new_of_old;
+  new_of_old.assign(n_slots, kDeadSlot);
+  const auto N = static_cast<long>(n);
+#pragma omp parallel for schedule(static)
+  for (long k = 0; k < N; ++k) new_of_old[old_of_new[static_cast<std::size_t>(k)]] = static_cast<std::uint32_t>(k);
+  // Each array is gathered into a scratch array of its type, which then
+  // takes the array's old storage for the next one: the pages are reused
+  // instead of faulted in anew at every reorder.
+  const auto gather = [&](auto& v, auto& scratch) {
+    reserve(scratch);
+    scratch.resize(n);
+#pragma omp parallel for schedule(static)
+    for (long k = 0; k < N; ++k) scratch[static_cast<std::size_t>(k)] = v[old_of_new[static_cast<std::size_t>(k)]];
+    v.swap(scratch);
+  };
+  gather(position, sc.v3);
+  gather(normal, sc.v3);
+  gather(colour, sc.v3);
+  gather(confidence, sc.f);
+  gather(radius, sc.f);
+  gather(p_object, sc.f);
+  gather(init_time, sc.i32);
+  gather(last_update, sc.i32);
+  gather(instance, sc.i32);
+  gather(observations, sc.u16);
+  gather(refine_count, sc.u8);
+  gather(refine_frames, sc.u8);
+  gather(label_votes, sc.u8);
+  gather(alive, sc.u8);
+  gather(cell_, sc.key);
+  // Each cell's members are now one run of slots.
+  slot_in_cell_.assign(n, 0);
+  for (std::size_t c = 0; c < cells.size(); ++c) {
+    auto& list = *cells[c].second;
+    for (std::size_t k = 0; k < list.size(); ++k) {
+      list[k] = static_cast<std::uint32_t>(start[c] + k);
+      slot_in_cell_[start[c] + k] = static_cast<std::uint32_t>(k);
+    }
+  }
+  free_.clear();
+  // The unstable queue follows its surfels; entries of dead slots go.
+  for (auto it = unstable_due_.begin(); it != unstable_due_.end();) {
+    std::vector<std::uint32_t> moved_slots;
+    moved_slots.reserve(it->second.size());
+    for (const std::uint32_t i : it->second) {
+      if (new_of_old[i] != kDeadSlot) moved_slots.push_back(new_of_old[i]);
+    }
+    if (moved_slots.empty()) {
+      it = unstable_due_.erase(it);
+    } else {
+      it->second.swap(moved_slots);
+      ++it;
+    }
+  }
+  if (mapping) {
+    mapping->resize(n_slots);
+    for (std::size_t i = 0; i < n_slots; ++i) {
+      (*mapping)[i] = new_of_old[i] == kDeadSlot ? -1 : static_cast<std::int64_t>(new_of_old[i]);
+    }
+  }
+}
+
+std::size_t SurfelMap::reorderScratchBytes() const {
+  const ReorderScratch& s = reorder_scratch_;
+  return s.v3.capacity() * sizeof(Eigen::Vector3f) + s.f.capacity() * sizeof(float) +
+         s.i32.capacity() * sizeof(std::int32_t) + s.u16.capacity() * sizeof(std::uint16_t) + s.u8.capacity() +
+         s.key.capacity() * sizeof(CellKey) + (s.old_of_new.capacity() + s.new_of_old.capacity()) * sizeof(std::uint32_t);
 }
 
 std::size_t SurfelMap::removeStaleUnstable(int now) {

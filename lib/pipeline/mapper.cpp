@@ -220,6 +220,13 @@ FrameResult Mapper::process(const cv::Mat& rgb, const cv::Mat& depth, std::optio
       r.fusion = fusion_.fuse(map_, frame, index, pose_, frame_);
     }
   }
+  const int reorder = config_.map.reorder_interval;
+  if (reorder > 0 && frame_ - reordered_at_ >= reorder && !loop_closer_.pending()) {
+    // Not while a closure is pending: its deformation passes hold slots.
+    map_.reorder();
+    reordered_at_ = frame_;
+    r.map_reordered = true;
+  }
   const auto t5 = Clock::now();
   r.times.semantics = semantics_ms;
   r.times.fuse = ms(t4, t5) - semantics_ms;

@@ -66,6 +66,7 @@ void RunReport::add(const FrameResult& r) {
   if (r.loop_closure) loop_attempts_.push_back(*r.loop_closure);
   if (r.loop_applied) addLoopApplied(*r.loop_applied);
   if (r.predicted_from_unstable) ++fallback_predictions_;
+  if (r.map_reordered) ++map_reorders_;
   detections_ += static_cast<std::size_t>(r.semantics.detections);
   matched_ += static_cast<std::size_t>(r.semantics.matched);
   created_ += static_cast<std::size_t>(r.semantics.created);
@@ -153,6 +154,7 @@ json::Value RunReport::toJson(const Mapper& mapper, bool interrupted) const {
   j.set("frames_lost", lost_.size());
   j.set("lost", pairsJson(lost_, "frame", "reason"));
   j.set("predictions_from_unstable_surfels", fallback_predictions_);
+  j.set("map_reorders", map_reorders_);
   json::Array relocs;
   for (const auto& x : relocalisations_) {
     json::Value e;
@@ -223,6 +225,7 @@ json::Value RunReport::toJson(const Mapper& mapper, bool interrupted) const {
   j.set("surfels", s);
   j.set("bytes_per_surfel", map::SurfelMap::bytesPerSurfel());
   j.set("surfel_memory_bytes", m.slots() * map::SurfelMap::bytesPerSurfel());
+  j.set("reorder_scratch_bytes", m.reorderScratchBytes());
   j.set("peak_resident_bytes", peakRssBytes());
   json::Value t;
   std::vector<double> pre, pred, track, fuse, sem, tf, total, loop;

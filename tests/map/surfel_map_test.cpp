@@ -137,3 +137,179 @@ TEST(SurfelMap, ObjectSurfelsAreAlwaysActive) {
   EXPECT_EQ(m.objectInstance(obj), 3);
   EXPECT_TRUE(m.isActive(obj, 100000));
 }
+
+TEST(SurfelMap, MortonCodeInterleavesTheBitsOfThreeCoordinates) {
+  EXPECT_EQ(mortonCode(1, 0, 0), 1u);
+  EXPECT_EQ(mortonCode(0, 1, 0), 2u);
+  EXPECT_EQ(mortonCode(0, 0, 1), 4u);
+  EXPECT_EQ(mortonCode(3, 0, 0), 9u);  // bits 0 and 3
+  EXPECT_EQ(mortonCode(0, 5, 0), 0b10000010u);  // bits 1 and 7
+  EXPECT_EQ(mortonCode(0x1FFFFF, 0x1FFFFF, 0x1FFFFF), (std::uint64_t{1} << 63) - 1);
+  EXPECT_EQ(mortonCode(0x1FFFFF, 0, 0), 0x1249249249249249ull);
+  // Larger in one coordinate, the rest equal: a larger code.
+  for (std::uint32_t a = 0; a < 64; ++a) {
+    EXPECT_LT(mortonCode(a, 7, 9), mortonCode(a + 1, 7, 9));
+    EXPECT_LT(mortonCode(3, a, 9), mortonCode(3, a + 1, 9));
+    EXPECT_LT(mortonCode(3, 7, a), mortonCode(3, 7, a + 1));
+  }
+}
+
+namespace {
+
+/// A map of surfels scattered over a few cells, with distinct values in
+/// every field, some removed and some moved (so that slots and cells are
+/// out of order, as in a map fusion has worked on).
+SurfelMap scatteredMap(std::uint32_t seed) {
+  SurfelMap m;  // 0.4 m cells
+  std::uint32_t state = seed;
+  auto rnd = [&]() {
+    state = state * 1664525u + 1013904223u;
+    return static_cast<float>(state >> 8) / static_cast<float>(1u << 24);
+  };
+  for (int k = 0; k < 3000; ++k) {
+    Surfel s = at(-0.6f + 1.7f * rnd(), -0.5f + 1.3f * rnd(), 0.2f + 1.5f * rnd(), 20.0f * rnd(), k % 13);
+    s.normal = Eigen::Vector3f(rnd(), rnd(), 1.0f).normalized();
+    s.colour = {255.0f * rnd(), 255.0f * rnd(), 255.0f * rnd()};
+    s.radius = 0.001f + 0.01f * rnd();
+    s.instance = k % 7;
+    s.p_object = rnd();
+    s.observations = static_cast<std::uint16_t>(k % 500);
+    s.refine_count = static_cast<std::uint8_t>(k % 11);
+    s.refine_frames = static_cast<std::uint8_t>(k % 17);
+    s.label_votes = static_cast<std::uint8_t>(k % 5);
+    m.add(s);
+  }
+  for (std::size_t i = 0; i < m.slots(); i += 3) m.remove(i);
+  for (std::size_t i = 1; i < m.slots(); i += 7) {
+    if (!m.alive[i]) continue;
+    m.position[i] += Eigen::Vector3f(0.3f, -0.2f, 0.25f);
+    m.moved(i);
+  }
+  for (int k = 0; k < 200; ++k) m.add(at(0.5f * rnd(), 0.5f * rnd(), 1.0f + rnd(), 1.0f, 5));  // into free slots
+  return m;
+}
+
+void expectSameSurfel(const Surfel& a, const Surfel& b) {
+  EXPECT_EQ(a.position, b.position);
+  EXPECT_EQ(a.normal, b.normal);
+  EXPECT_EQ(a.colour, b.colour);
+  EXPECT_EQ(a.confidence, b.confidence);
+  EXPECT_EQ(a.radius, b.radius);
+  EXPECT_EQ(a.init_time, b.init_time);
+  EXPECT_EQ(a.last_update, b.last_update);
+  EXPECT_EQ(a.instance, b.instance);
+  EXPECT_EQ(a.p_object, b.p_object);
+  EXPECT_EQ(a.observations, b.observations);
+  EXPECT_EQ(a.refine_count, b.refine_count);
+  EXPECT_EQ(a.refine_frames, b.refine_frames);
+  EXPECT_EQ(a.label_votes, b.label_votes);
+}
+
+std::vector<std::uint32_t> inBox(const SurfelMap& m, const Eigen::Vector3f& lo, const Eigen::Vector3f& hi,
+                                 const std::vector<std::int64_t>* new_of_old = nullptr) {
+  std::vector<std::uint32_t> got;
+  m.collectInBox(lo, hi, got);
+  if (new_of_old) {
+    for (auto& i : got) i = static_cast<std::uint32_t>((*new_of_old)[i]);
+  }
+  std::sort(got.begin(), got.end());
+  return got;
+}
+
+}  // namespace
+
+TEST(SurfelMap, ReorderKeepsEveryLiveSurfelWithItsValuesAndDropsTheDeadSlots) {
+  const SurfelMap before = scatteredMap(7);
+  SurfelMap m = before;
+  ASSERT_GT(before.slots(), before.size());  // there are dead slots
+  std::vector<std::int64_t> new_of_old;
+  m.reorder(&new_of_old);
+  ASSERT_EQ(new_of_old.size(), before.slots());
+  EXPECT_EQ(m.size(), before.size());
+  EXPECT_EQ(m.slots(), before.size());  // no dead slots left
+  std::vector<int> hits(m.slots(), 0);
+  for (std::size_t i = 0; i < before.slots(); ++i) {
+    if (!before.alive[i]) {
+      EXPECT_EQ(new_of_old[i], -1) << "dead slot " << i;
+      continue;
+    }
+    ASSERT_GE(new_of_old[i], 0) << "live slot " << i;
+    const auto j = static_cast<std::size_t>(new_of_old[i]);
+    ASSERT_LT(j, m.slots());
+    ++hits[j];
+    EXPECT_TRUE(m.alive[j]);
+    expectSameSurfel(m.get(j), before.get(i));
+    EXPECT_FALSE(m.leftItsCell(j));
+  }
+  EXPECT_TRUE(std::all_of(hits.begin(), hits.end(), [](int h) { return h == 1; }));  // one to one
+}
+
+TEST(SurfelMap, ReorderLaysTheCellsAndTheirBlocksOutInMortonOrder) {
+  SurfelMap m = scatteredMap(11);
+  m.reorder();
+  const float cs = static_cast<float>(m.config().cell_size);
+  auto cellCode = [&](std::size_t i) {
+    const Eigen::Vector3i c = cellCoords(cellOf(m.position[i], cs));
+    const auto u = [](int v) { return static_cast<std::uint32_t>(v + (1 << 20)); };
+    return mortonCode(u(c.x()), u(c.y()), u(c.z()));
+  };
+  auto blockCode = [&](std::size_t i) {
+    const Eigen::Vector3f q = (m.position[i] - cellCoords(cellOf(m.position[i], cs)).cast<float>() * cs) * (8.0f / cs);
+    const auto g = [](float v) { return static_cast<std::uint32_t>(std::clamp(v, 0.0f, 7.0f)); };
+    return mortonCode(g(q.x()), g(q.y()), g(q.z()));
+  };
+  std::size_t cell_changes = 0;
+  for (std::size_t k = 1; k < m.slots(); ++k) {
+    ASSERT_LE(cellCode(k - 1), cellCode(k)) << "slot " << k;
+    if (cellCode(k - 1) == cellCode(k)) {
+      EXPECT_LE(blockCode(k - 1), blockCode(k)) << "slot " << k;
+    } else {
+      ++cell_changes;
+    }
+  }
+  EXPECT_EQ(cell_changes + 1, m.cells().size());  // each cell one run of slots
+}
+
+TEST(SurfelMap, AfterAReorderTheSpatialIndexAndTheUnstableQueueFollowTheSurfels) {
+  const SurfelMap before = scatteredMap(3);
+  SurfelMap m = before;
+  std::vector<std::int64_t> new_of_old;
+  m.reorder(&new_of_old);
+  for (const auto& [lo, hi] : std::vector<std::pair<Eigen::Vector3f, Eigen::Vector3f>>{
+           {{-1, -1, -1}, {2, 2, 3}}, {{0, 0, 0.5f}, {0.4f, 0.7f, 1.0f}}, {{-0.5f, 0.3f, 1.2f}, {0.1f, 0.9f, 1.9f}}}) {
+    EXPECT_EQ(inBox(m, lo, hi), inBox(before, lo, hi, &new_of_old));
+  }
+  // Removals, moves and additions keep working on the new slots.
+  SurfelMap ref = before;
+  for (std::size_t i = 0; i < before.slots(); i += 5) {
+    if (!before.alive[i]) continue;
+    const auto j = static_cast<std::size_t>(new_of_old[i]);
+    ref.remove(i);
+    m.remove(j);
+  }
+  for (std::size_t i = 2; i < before.slots(); i += 9) {
+    if (!ref.alive[i]) continue;
+    const auto j = static_cast<std::size_t>(new_of_old[i]);
+    ref.position[i] = m.position[j] = Eigen::Vector3f(1.1f, 0.1f, 0.9f);
+    ref.moved(i);
+    m.moved(j);
+  }
+  EXPECT_EQ(inBox(m, {-1, -1, -1}, {2, 2, 3}), inBox(ref, {-1, -1, -1}, {2, 2, 3}, &new_of_old));
+  EXPECT_EQ(inBox(m, {1.0f, 0.0f, 0.8f}, {1.2f, 0.2f, 1.0f}), inBox(ref, {1.0f, 0.0f, 0.8f}, {1.2f, 0.2f, 1.0f}, &new_of_old));
+  // The same unstable surfels go stale, in both maps.
+  std::vector<std::uint8_t> alive_before(m.alive.begin(), m.alive.end());
+  const std::size_t removed_ref = ref.removeStaleUnstable(30), removed = m.removeStaleUnstable(30);
+  EXPECT_GT(removed, 0u);
+  EXPECT_EQ(removed, removed_ref);
+  for (std::size_t i = 0; i < ref.slots(); ++i) {
+    if (new_of_old[i] < 0 || !alive_before[static_cast<std::size_t>(new_of_old[i])]) continue;
+    EXPECT_EQ(m.alive[static_cast<std::size_t>(new_of_old[i])], ref.alive[i]) << "slot " << i;
+  }
+  const std::size_t slots = m.slots();
+  m.reorder();
+  EXPECT_EQ(m.slots(), m.size());
+  EXPECT_LT(m.slots(), slots);
+  const auto compact_slots = static_cast<std::int64_t>(m.slots());
+  EXPECT_EQ(m.add(at(0.1f, 0.1f, 1.0f)), compact_slots);  // no free slot: appended
+  EXPECT_GT(m.reorderScratchBytes(), 0u);
+}

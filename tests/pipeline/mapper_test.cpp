@@ -34,6 +34,51 @@ TEST(Mapper, TracksASmallSyntheticSequence) {
   EXPECT_GT(mapper.map().size(), 5000u);
 }
 
+TEST(Mapper, LayingTheMapOutInSpatialOrderKeepsTheAccuracy) {
+  test::TempDir tmp;
+  test::makeSmallSequence(tmp / "seq", 30, 160, 120);
+  const auto seq = io::Sequence::open(tmp / "seq");
+  auto run = [&](int interval, int& reorders, bool& compact_after) {
+    pipeline::MapperConfig cfg;
+    cfg.map.reorder_interval = interval;
+    pipeline::Mapper mapper(cfg, seq.camera(), 160, 120,
+                            std::make_unique<tracking::ConstantRgbWeight>(cfg.pipeline.rgb_weight));
+    std::vector<Pose> poses;
+    reorders = 0;
+    compact_after = true;
+    for (std::size_t i = 0; i < seq.size(); ++i) {
+      const auto f = seq.load(i);
+      const auto r = mapper.process(f.rgb, f.depth);
+      poses.push_back(r.pose);
+      if (r.map_reordered) {
+        ++reorders;
+        compact_after = compact_after && mapper.map().slots() == mapper.map().size();
+      }
+    }
+    return std::make_pair(poses, mapper.map().size());
+  };
+  int reorders = 0;
+  bool compact = false;
+  const auto [plain, plain_size] = run(0, reorders, compact);
+  EXPECT_EQ(reorders, 0);
+  const auto [ordered, ordered_size] = run(4, reorders, compact);
+  EXPECT_EQ(reorders, 7);  // frames 4, 8, ..., 28
+  EXPECT_TRUE(compact);
+  // The renders break ties between surfels at the same depth by slot, so the
+  // poses differ a little (this scene's depth is quantised: ties are common);
+  // the accuracy does not.
+  ASSERT_EQ(plain.size(), ordered.size());
+  const auto gt = io::readTrajectory(tmp / "seq" / "groundtruth.txt");
+  auto ate = [&](const std::vector<Pose>& poses) {
+    Trajectory est;
+    for (std::size_t i = 0; i < poses.size(); ++i) est.push_back({gt[i].timestamp, poses[i]});
+    return eval::computeAte(gt, est).rmse;
+  };
+  EXPECT_LT(ate(plain), 0.01);
+  EXPECT_NEAR(ate(ordered), ate(plain), 0.0005);
+  EXPECT_NEAR(static_cast<double>(ordered_size), static_cast<double>(plain_size), 0.005 * static_cast<double>(plain_size));
+}
+
 TEST(Config, JsonRoundTripAndErrors) {
   pipeline::MapperConfig c;
   c.tracker.icp_max_distance = 0.05;

@@ -1,7 +1,8 @@
 #pragma once
-/// The surfel map: structure-of-arrays storage with stable indices, a free
-/// list, a spatial cell index for frustum culling, and the per-surfel fields
-/// of ElasticFusion plus the instance label and non-background probability.
+/// The surfel map: structure-of-arrays storage with stable indices (until
+/// reorder(), which lays the surfels out in spatial order), a free list, a
+/// spatial cell index for frustum culling, and the per-surfel fields of
+/// ElasticFusion plus the instance label and non-background probability.
 #include <cstdint>
 #include <functional>
 #include <map>
@@ -19,6 +20,10 @@ struct MapConfig {
   int unstable_timeout = 20;         ///< frames an unstable surfel may go without update
   int active_window = 200;           ///< delta_t: older surfels are inactive (object surfels never)
   double object_probability = 0.5;   ///< a labelled surfel belongs to its instance when p_o >= this (or refined)
+  /// Frames between the pipeline's calls of reorder() (0: never), [0, 1e6].
+  /// A reorder at 1.5 M surfels takes some 40 ms; the surfels' spatial order
+  /// makes the scattered reads of rendering and fusion cheaper in every frame.
+  int reorder_interval = 100;
 };
 
 /// refine_frames value of a surfel that boundary refinement assigned to its instance.
@@ -28,6 +33,9 @@ using CellKey = std::int64_t;
 
 /// Cell of a world point (cells of `cell_size` metres).
 CellKey cellOf(const Eigen::Vector3f& p, float cell_size);
+/// Morton (Z-order) code of three 21-bit coordinates: bit k of x, y and z
+/// go to bits 3k, 3k + 1 and 3k + 2.
+std::uint64_t mortonCode(std::uint32_t x, std::uint32_t y, std::uint32_t z);
 /// Integer cell coordinates of a key.
 Eigen::Vector3i cellCoords(CellKey key);
 CellKey cellKey(const Eigen::Vector3i& c);
@@ -108,9 +116,23 @@ public:
   /// Cells and their members (read-only).
   const std::unordered_map<CellKey, std::vector<std::uint32_t>>& cells() const { return cells_; }
 
+  /// Lays the live surfels out again in spatial order, with no dead slots:
+  /// cells in Morton (Z-order) of their coordinates, and inside a cell its
+  /// surfels in Morton order of their position on a grid of 1/64 of the cell.
+  /// Surfels near each other in space, and so on neighbouring pixels of a
+  /// view, then share cache lines and pages. Slot indices change:
+  /// `mapping`, when given, receives each old slot's new one (-1 for a dead
+  /// slot), so that whoever holds slots can follow. Values and the spatial
+  /// index are unchanged. The arrays it needs are kept for the next call
+  /// (reorderScratchBytes()): fresh ones would be faulted in page by page.
+  void reorder(std::vector<std::int64_t>* mapping = nullptr);
+
   /// Removes unstable surfels that went `unstable_timeout` frames without an
   /// update. Amortised cost is the number of surfels added, not the map size.
   std::size_t removeStaleUnstable(int now);
+
+  /// Bytes of reorder()'s spare arrays (kept between calls; 0 before the first).
+  std::size_t reorderScratchBytes() const;
 
   /// Bytes per surfel slot across all arrays.
   static constexpr std::size_t bytesPerSurfel() {
@@ -132,6 +154,17 @@ private:
   /// order and each in slot order, instead of a heap pop per slot.
   std::map<std::int32_t, std::vector<std::uint32_t>> unstable_due_;
   std::size_t alive_count_ = 0, dropped_ = 0;
+  /// reorder()'s spare arrays, one per element type, kept between calls.
+  struct ReorderScratch {
+    std::vector<Eigen::Vector3f> v3;
+    std::vector<float> f;
+    std::vector<std::int32_t> i32;
+    std::vector<std::uint16_t> u16;
+    std::vector<std::uint8_t> u8;
+    std::vector<CellKey> key;
+    std::vector<std::uint32_t> old_of_new, new_of_old;
+  } reorder_scratch_;
+  static constexpr std::uint32_t kDeadSlot = ~std::uint32_t{0};
 };
 
 }  // namespace instamap::map

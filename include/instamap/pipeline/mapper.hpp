@@ -42,6 +42,9 @@ struct FrameResult {
   map::FusionStats fusion;
   StageTimes times;
   bool predicted_from_unstable = false;  ///< stable surfels covered too little of the view
+  /// The map was laid out again in spatial order after this frame's fusion
+  /// (map.reorder_interval): surfel slot indices changed.
+  bool map_reordered = false;
   SemanticsResult semantics;
   int keyframe = -1;        ///< id of the keyframe this frame became, -1 = none
   /// Seconds since the previous frame when its timestamp showed a gap (the
@@ -137,6 +140,7 @@ private:
   loop::TrackingHistory history_;
   loop::LoopCloser loop_closer_;
   std::vector<Pose> trajectory_;  // per frame, deformed with the map
+  int reordered_at_ = 0;  // frame of the last SurfelMap::reorder()
   tracking::JointTracker reloc_tracker_;  // the tracker without its per-frame jump limits (the camera may be far from a guess)  // the recent tracked frames' ICP statistics
   int lost_since_ = -1;  // first lost frame while relocalising, -1 = tracking
   loop::TimeGapDetector time_gaps_;

@@ -42,6 +42,7 @@ private:
   std::vector<std::pair<int, double>> time_gaps_;  // frame, seconds since the previous frame
   std::vector<loop::LoopAttempt> loop_attempts_;
   std::size_t fallback_predictions_ = 0;
+  std::size_t map_reorders_ = 0;
   std::vector<double> detection_input_ms_;
   std::size_t detections_ = 0, matched_ = 0, created_ = 0, refined_ = 0, refine_resets_ = 0, merged_ = 0;
 };
