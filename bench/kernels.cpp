@@ -118,6 +118,23 @@ void BM_SplatPrediction(benchmark::State& state) {
 }
 BENCHMARK(BM_SplatPrediction)->Arg(0)->Arg(1)->ArgName("simd")->Unit(benchmark::kMillisecond);
 
+/// SurfelMap::reorder on the fixture's map as fusion left it (its spare
+/// arrays warm from the iteration before, as in a run).
+void BM_SurfelMapReorder(benchmark::State& state) {
+  auto& f = fixture();
+  map::SurfelMap m = f.surfels;
+  for (auto _ : state) {
+    state.PauseTiming();
+    m = f.surfels;  // the copy keeps m's spare arrays
+    state.ResumeTiming();
+    m.reorder();
+    benchmark::ClobberMemory();
+  }
+  state.counters["surfels"] = static_cast<double>(f.surfels.size());
+  state.counters["slots"] = static_cast<double>(f.surfels.slots());
+}
+BENCHMARK(BM_SurfelMapReorder)->Unit(benchmark::kMillisecond);
+
 void BM_PointIndexMap(benchmark::State& state) {
   auto& f = fixture();
   map::RenderConfig c = pipeline::MapperConfig{}.render;

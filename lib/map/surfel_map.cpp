@@ -205,51 +205,107 @@ std::uint64_t mortonCode(std::uint32_t x, std::uint32_t y, std::uint32_t z) {
 void SurfelMap::reorder(std::vector<std::int64_t>* mapping) {
   const std::size_t n_slots = slots();
   // Cells in Morton order of their (biased) coordinates.
-  std::vector<std::pair<std::uint64_t, std::vector<std::uint32_t>*>> cells;
+  struct Cell {
+    std::uint64_t morton;
+    CellKey key;
+    std::vector<std::uint32_t>* list;
+  };
+  std::vector<Cell> cells;
   cells.reserve(cells_.size());
   for (auto& [key, list] : cells_) {
     const auto u = [&](int shift) { return static_cast<std::uint32_t>((key >> shift) & ((1 << 21) - 1)); };
-    cells.emplace_back(mortonCode(u(42), u(21), u(0)), &list);
+    cells.push_back({mortonCode(u(42), u(21), u(0)), key, &list});
   }
-  std::sort(cells.begin(), cells.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  std::sort(cells.begin(), cells.end(), [](const Cell& a, const Cell& b) { return a.morton < b.morton; });
+  std::unordered_map<CellKey, std::uint32_t> rank;
+  rank.reserve(cells.size());
   std::vector<std::size_t> start(cells.size() + 1, 0);
-  for (std::size_t c = 0; c < cells.size(); ++c) start[c + 1] = start[c] + cells[c].second->size();
-  const std::size_t n = start.back();
-  // Inside each cell, its surfels by blocks of 1/8 of the cell in Morton
-  // order (a counting sort; inside a block, in their old order).
+  for (std::size_t c = 0; c < cells.size(); ++c) {
+    rank.emplace(cells[c].key, static_cast<std::uint32_t>(c));
+    start[c + 1] = start[c] + cells[c].list->size();
+  }
+  const std::size_t n = start.back(), n_cells = cells.size();
   ReorderScratch& sc = reorder_scratch_;
-  const auto reserve = [n](auto& v) {
-    if (v.capacity() < n) v.reserve(n + n / 4);  // room to grow before the next reorder
+  const auto reserve = [](auto& v, std::size_t size) {
+    if (v.capacity() < size) v.reserve(size + size / 4);  // room to grow before the next reorder
   };
+  // First the live slots by cell, in slot order inside a cell: a counting
+  // sort over fixed chunks of slots (the same result for any thread count),
+  // reading the slots' cells in order. new_of_old holds each slot's cell
+  // rank meanwhile.
   std::vector<std::uint32_t>& old_of_new = sc.old_of_new;
-  reserve(old_of_new);
+  std::vector<std::uint32_t>& new_of_old = sc.new_of_old;
+  reserve(old_of_new, n);
   old_of_new.resize(n);
+  reserve(new_of_old, n_slots);
+  new_of_old.resize(n_slots);
+  constexpr long kChunks = 16;
+  const std::size_t chunk = (n_slots + kChunks - 1) / kChunks;
+  std::vector<std::size_t> count(static_cast<std::size_t>(kChunks) * n_cells, 0);
+#pragma omp parallel for schedule(static)
+  for (long k = 0; k < kChunks; ++k) {
+    std::size_t* cnt = count.data() + static_cast<std::size_t>(k) * n_cells;
+    CellKey last_key = 0;
+    std::uint32_t last_rank = kDeadSlot;
+    for (std::size_t i = static_cast<std::size_t>(k) * chunk; i < std::min(n_slots, (static_cast<std::size_t>(k) + 1) * chunk); ++i) {
+      if (!alive[i]) {
+        new_of_old[i] = kDeadSlot;
+        continue;
+      }
+      if (last_rank == kDeadSlot || cell_[i] != last_key) {
+        last_key = cell_[i];
+        last_rank = rank.at(last_key);
+      }
+      new_of_old[i] = last_rank;
+      ++cnt[last_rank];
+    }
+  }
+  for (std::size_t c = 0; c < n_cells; ++c) {
+    std::size_t at = start[c];
+    for (long k = 0; k < kChunks; ++k) {
+      std::size_t& cnt = count[static_cast<std::size_t>(k) * n_cells + c];
+      const std::size_t here = cnt;
+      cnt = at;  // now this chunk's first place in the cell's run
+      at += here;
+    }
+  }
+#pragma omp parallel for schedule(static)
+  for (long k = 0; k < kChunks; ++k) {
+    std::size_t* next = count.data() + static_cast<std::size_t>(k) * n_cells;
+    for (std::size_t i = static_cast<std::size_t>(k) * chunk; i < std::min(n_slots, (static_cast<std::size_t>(k) + 1) * chunk); ++i) {
+      if (new_of_old[i] != kDeadSlot) old_of_new[next[new_of_old[i]]++] = static_cast<std::uint32_t>(i);
+    }
+  }
+  // Then inside each cell its surfels by blocks of 1/8 of the cell in
+  // Morton order (a counting sort: inside a block, in slot order).
   const float cs = static_cast<float>(config_.cell_size), scale = 8.0f / cs;
-  const auto n_cells = static_cast<long>(cells.size());
   constexpr std::size_t kBlocks = 512;
 #pragma omp parallel
   {
     std::vector<std::uint16_t> block;
-    std::array<std::uint32_t, kBlocks + 1> count;
+    std::vector<std::uint32_t> sorted;
+    std::array<std::uint32_t, kBlocks + 1> bcount;
 #pragma omp for schedule(dynamic, 1)
-    for (long c = 0; c < n_cells; ++c) {
-      const auto& list = *cells[static_cast<std::size_t>(c)].second;
-      const Eigen::Vector3f origin = cellCoords(cell_[list.front()]).cast<float>() * cs;
-      block.resize(list.size());
-      count.fill(0);
-      for (std::size_t k = 0; k < list.size(); ++k) {
-        const Eigen::Vector3f q = (position[list[k]] - origin) * scale;
+    for (long c = 0; c < static_cast<long>(n_cells); ++c) {
+      const auto C = static_cast<std::size_t>(c);
+      std::uint32_t* members = old_of_new.data() + start[C];
+      const std::size_t m = start[C + 1] - start[C];
+      const Eigen::Vector3f origin = cellCoords(cells[C].key).cast<float>() * cs;
+      block.resize(m);
+      sorted.resize(m);
+      bcount.fill(0);
+      for (std::size_t k = 0; k < m; ++k) {
+        const Eigen::Vector3f q = (position[members[k]] - origin) * scale;
         const auto g = [](float v) { return static_cast<std::uint32_t>(v > 0.0f ? std::min(v, 7.0f) : 0.0f); };
         block[k] = static_cast<std::uint16_t>(mortonCode(g(q.x()), g(q.y()), g(q.z())));
-        ++count[block[k] + 1];
+        ++bcount[block[k] + 1];
       }
-      for (std::size_t b = 0; b < kBlocks; ++b) count[b + 1] += count[b];
-      const std::size_t first = start[static_cast<std::size_t>(c)];
-      for (std::size_t k = 0; k < list.size(); ++k) old_of_new[first + count[block[k]]++] = list[k];
+      for (std::size_t b = 0; b < kBlocks; ++b) bcount[b + 1] += bcount[b];
+      for (std::size_t k = 0; k < m; ++k) sorted[bcount[block[k]]++] = members[k];
+      std::copy(sorted.begin(), sorted.end(), members);
     }
   }
-  std::vector<std::uint32_t>& new_of_old = sc.new_of_old;
-  new_of_old.assign(n_slots, kDeadSlot);
+  // Dead slots already hold kDeadSlot; every live one is overwritten here.
   const auto N = static_cast<long>(n);
 #pragma omp parallel for schedule(static)
   for (long k = 0; k < N; ++k) new_of_old[old_of_new[static_cast<std::size_t>(k)]] = static_cast<std::uint32_t>(k);
@@ -257,7 +313,7 @@ void SurfelMap::reorder(std::vector<std::int64_t>* mapping) {
   // takes the array's old storage for the next one: the pages are reused
   // instead of faulted in anew at every reorder.
   const auto gather = [&](auto& v, auto& scratch) {
-    reserve(scratch);
+    reserve(scratch, n);
     scratch.resize(n);
 #pragma omp parallel for schedule(static)
     for (long k = 0; k < N; ++k) scratch[static_cast<std::size_t>(k)] = v[old_of_new[static_cast<std::size_t>(k)]];
@@ -281,7 +337,7 @@ void SurfelMap::reorder(std::vector<std::int64_t>* mapping) {
   // Each cell's members are now one run of slots.
   slot_in_cell_.assign(n, 0);
   for (std::size_t c = 0; c < cells.size(); ++c) {
-    auto& list = *cells[c].second;
+    auto& list = *cells[c].list;
     for (std::size_t k = 0; k < list.size(); ++k) {
       list[k] = static_cast<std::uint32_t>(start[c] + k);
       slot_in_cell_[start[c] + k] = static_cast<std::uint32_t>(k);

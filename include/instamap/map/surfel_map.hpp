@@ -155,7 +155,13 @@ private:
   std::map<std::int32_t, std::vector<std::uint32_t>> unstable_due_;
   std::size_t alive_count_ = 0, dropped_ = 0;
   /// reorder()'s spare arrays, one per element type, kept between calls.
+  /// A copy of the map starts without them (they hold nothing of the map).
   struct ReorderScratch {
+    ReorderScratch() = default;
+    ReorderScratch(const ReorderScratch&) {}
+    ReorderScratch& operator=(const ReorderScratch&) { return *this; }
+    ReorderScratch(ReorderScratch&&) = default;
+    ReorderScratch& operator=(ReorderScratch&&) = default;
     std::vector<Eigen::Vector3f> v3;
     std::vector<float> f;
     std::vector<std::int32_t> i32;
