@@ -3,8 +3,9 @@
 # parsers) into build/fuzz and runs each for a bounded time on a working copy
 # of its seed corpus (tests/fuzz/corpus/<target>, plus generated binary seeds).
 # The targets run in FUZZ_QUEUES parallel queues (default $(nproc)).
-# Fails on the first crash, leak, timeout or out-of-memory; the input that
-# caused it is left in build/fuzz/artifacts/.
+# Every target runs; the script then fails if any found a crash, leak,
+# timeout or out-of-memory, and the input that caused it is left in
+# build/fuzz/artifacts/.
 #   scripts/fuzz.sh [SECONDS_PER_TARGET] [TARGET...]     (default 25 s, all targets)
 # Longer local runs: scripts/fuzz.sh 1800 ply    (docs/fuzzing.md)
 set -euo pipefail

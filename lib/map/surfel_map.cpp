@@ -1,9 +1,8 @@
 #include "instamap/map/surfel_map.hpp"
 
 #include <algorithm>
-#include <cmath>
 #include <array>
-#include <numeric>
+#include <cmath>
 
 namespace instamap::map {
 
@@ -213,8 +212,9 @@ void SurfelMap::reorder(std::vector<std::int64_t>* mapping) {
   std::vector<Cell> cells;
   cells.reserve(cells_.size());
   for (auto& [key, list] : cells_) {
-    const auto u = [&](int shift) { return static_cast<std::uint32_t>((key >> shift) & ((1 << 21) - 1)); };
-    cells.push_back({mortonCode(u(42), u(21), u(0)), key, &list});
+    const Eigen::Vector3i c = cellCoords(key);
+    const auto u = [](int v) { return static_cast<std::uint32_t>(v + kBias); };
+    cells.push_back({mortonCode(u(c.x()), u(c.y()), u(c.z())), key, &list});
   }
   std::sort(cells.begin(), cells.end(), [](const Cell& a, const Cell& b) { return a.morton < b.morton; });
   std::unordered_map<CellKey, std::uint32_t> rank;

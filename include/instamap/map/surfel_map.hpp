@@ -118,7 +118,8 @@ public:
 
   /// Lays the live surfels out again in spatial order, with no dead slots:
   /// cells in Morton (Z-order) of their coordinates, and inside a cell its
-  /// surfels in Morton order of their position on a grid of 1/64 of the cell.
+  /// surfels by blocks of 1/8 of the cell in Morton order (inside a block,
+  /// in their old slot order).
   /// Surfels near each other in space, and so on neighbouring pixels of a
   /// view, then share cache lines and pages. Slot indices change:
   /// `mapping`, when given, receives each old slot's new one (-1 for a dead
