@@ -235,23 +235,29 @@ NodeBinding DeformationGraph::bind(const Eigen::Vector3d& p, std::int32_t time) 
       best[static_cast<std::size_t>(at)] = {d, start + j};
     }
   }
-  std::array<double, kMaxNodeNeighbours + 1> dist{};
-  for (int j = 0; j < found; ++j) dist[static_cast<std::size_t>(j)] = std::sqrt(static_cast<double>(best[static_cast<std::size_t>(j)].first));
+  // Weights (1 - d / d_max)^2, normalised: in single precision, as the
+  // squared distances and the weights themselves are, with one division
+  // for d_max and one for the sum.
+  std::array<float, kMaxNodeNeighbours + 1> dist{};
+  for (int j = 0; j < found; ++j) dist[static_cast<std::size_t>(j)] = std::sqrt(best[static_cast<std::size_t>(j)].first);
   const int used = std::min(k, found);
-  const double d_max = found > k ? dist[static_cast<std::size_t>(k)] : dist[static_cast<std::size_t>(used - 1)] * 1.5 + 1e-9;
-  double sum = 0.0;
-  std::array<double, kMaxNodeNeighbours> w{};
+  const float d_max = found > k ? dist[static_cast<std::size_t>(k)] : dist[static_cast<std::size_t>(used - 1)] * 1.5f + 1e-9f;
+  const float inv_d_max = d_max > 0.0f ? 1.0f / d_max : 0.0f;
+  float sum = 0.0f;
+  std::array<float, kMaxNodeNeighbours> w{};
   for (int j = 0; j < used; ++j) {
-    const double x = d_max > 0.0 ? 1.0 - dist[static_cast<std::size_t>(j)] / d_max : 1.0;
+    const float x = 1.0f - dist[static_cast<std::size_t>(j)] * inv_d_max;
     w[static_cast<std::size_t>(j)] = x * x;
     sum += w[static_cast<std::size_t>(j)];
   }
   b.count = used;
+  // All equally far (d_max = d_k): equal weights.
+  const bool equal = !(sum > 1e-12f);
+  const float inv_sum = equal ? 0.0f : 1.0f / sum;
   for (int j = 0; j < used; ++j) {
     const auto J = static_cast<std::size_t>(j);
     b.node[J] = best[J].second;
-    // All equally far (d_max = d_k): equal weights.
-    b.weight[J] = static_cast<float>(sum > 1e-12 ? w[J] / sum : 1.0 / used);
+    b.weight[J] = equal ? 1.0f / static_cast<float>(used) : w[J] * inv_sum;
   }
   return b;
 }
