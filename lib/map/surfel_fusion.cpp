@@ -258,6 +258,7 @@ FusionStats SurfelFusion::fuse(SurfelMap& map, const preprocess::FramePyramid& f
     __builtin_prefetch(&map.radius[k], 1);
     __builtin_prefetch(&map.last_update[k], 1);
     __builtin_prefetch(&map.observations[k], 1);
+    map.prefetchCell(k);
   };
 #pragma omp parallel for schedule(static) reduction(+ : updated)
   for (int v = 0; v < H; ++v) {
@@ -291,12 +292,20 @@ FusionStats SurfelFusion::fuse(SurfelMap& map, const preprocess::FramePyramid& f
       }
       if (map.observations[i] < 65535) ++map.observations[i];
       ++updated;
+      // Whether the update took it out of its cell, while its position is
+      // at hand (re-filed below, serially); owners that stay are done.
+      if (!map.leftItsCell(i)) candidate_[pix] = kCovered;
     }
   }
   stats.updated = updated;
 
-  // Pass 3: unmatched valid pixels become new unstable surfels (in pixel order).
+  // Pass 3: unmatched valid pixels become new unstable surfels, measured
+  // row by row in parallel, then added in pixel order.
+  new_surfels_.resize(static_cast<std::size_t>(H));
+#pragma omp parallel for schedule(static)
   for (int v = 0; v < H; ++v) {
+    std::vector<Surfel>& row = new_surfels_[static_cast<std::size_t>(v)];
+    row.clear();
     for (int u = 0; u < W; ++u) {
       const std::size_t pix = static_cast<std::size_t>(v * W + u);
       if (candidate_[pix] != kNone) continue;
@@ -309,6 +318,11 @@ FusionStats SurfelFusion::fuse(SurfelMap& map, const preprocess::FramePyramid& f
         s.instance = semantics->instance.at<int>(v, u);
         s.label_votes = s.instance != 0 ? 1 : 0;
       }
+      row.push_back(s);
+    }
+  }
+  for (const std::vector<Surfel>& row : new_surfels_) {
+    for (const Surfel& s : row) {
       if (map.add(s) >= 0) {
         ++stats.added;
       } else {
@@ -336,16 +350,8 @@ FusionStats SurfelFusion::fuse(SurfelMap& map, const preprocess::FramePyramid& f
       }
     }
   }
-  // Owners (the only candidates left >= 0): find those that left their cell
-  // (in parallel), then re-file those few in the spatial index (serially,
-  // in pixel order).
-  const auto n_pix = static_cast<long>(candidate_.size());
-#pragma omp parallel for schedule(static)
-  for (long pix = 0; pix < n_pix; ++pix) {
-    const std::int64_t c = candidate_[static_cast<std::size_t>(pix)];
-    if (c < 0) continue;
-    if (!map.leftItsCell(static_cast<std::size_t>(c))) candidate_[static_cast<std::size_t>(pix)] = kCovered;
-  }
+  // Owners that left their cell (the only candidates left >= 0, found in
+  // pass 2): re-filed in the spatial index, serially, in pixel order.
   for (std::size_t pix = 0; pix < candidate_.size(); ++pix) {
     if (candidate_[pix] >= 0) map.moved(static_cast<std::size_t>(candidate_[pix]));
   }

@@ -81,11 +81,21 @@ std::int64_t SurfelMap::add(const Surfel& s) {
   label_votes[i] = s.label_votes;
   alive[i] = 1;
   const CellKey key = cellOf(s.position, static_cast<float>(config_.cell_size));
-  auto& list = cells_[key];
+  AddCache& c = add_cache_;
+  if (!c.list || c.key != key) {
+    c.list = &cells_[key];
+    c.key = key;
+  }
+  auto& list = *c.list;
   cell_[i] = key;
   slot_in_cell_[i] = static_cast<std::uint32_t>(list.size());
   list.push_back(i);
-  unstable_due_[s.last_update + config_.unstable_timeout].push_back(i);
+  const std::int32_t due = s.last_update + config_.unstable_timeout;
+  if (!c.due || c.due_time != due) {
+    c.due = &unstable_due_[due];
+    c.due_time = due;
+  }
+  c.due->push_back(i);
   ++alive_count_;
   return i;
 }
@@ -98,7 +108,10 @@ void SurfelMap::unlinkFromCell(std::size_t i) {
   list[pos] = last;
   slot_in_cell_[last] = pos;
   list.pop_back();
-  if (list.empty()) cells_.erase(it);
+  if (list.empty()) {
+    if (add_cache_.list == &list) add_cache_.list = nullptr;
+    cells_.erase(it);
+  }
 }
 
 void SurfelMap::remove(std::size_t i) {
@@ -344,6 +357,7 @@ void SurfelMap::reorder(std::vector<std::int64_t>* mapping) {
     }
   }
   free_.clear();
+  add_cache_.reset();  // buckets may go below
   // The unstable queue follows its surfels; entries of dead slots go.
   for (auto it = unstable_due_.begin(); it != unstable_due_.end();) {
     std::vector<std::uint32_t> moved_slots;
@@ -377,6 +391,7 @@ std::size_t SurfelMap::removeStaleUnstable(int now) {
   std::size_t removed = 0;
   while (!unstable_due_.empty() && unstable_due_.begin()->first <= now) {
     std::vector<std::uint32_t> due = std::move(unstable_due_.begin()->second);
+    if (add_cache_.due == &unstable_due_.begin()->second) add_cache_.due = nullptr;
     unstable_due_.erase(unstable_due_.begin());
     std::sort(due.begin(), due.end());
     for (const std::uint32_t i : due) {

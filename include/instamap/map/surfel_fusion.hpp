@@ -155,6 +155,7 @@ private:
   mutable std::vector<int> target_px_;           // per pixel: the index-map pixel of the surfel proposed
   mutable std::vector<std::int64_t> doomed_;     // per pixel: unstable surfel to remove, -1 none
   mutable std::vector<int> merged_;              // per pixel: index-map pixel of a surfel merged into a stable one, -1 none
+  mutable std::vector<std::vector<Surfel>> new_surfels_;  // per row: pass 3's new surfels, in pixel order
   // Per index-map pixel: packed (distance, pixel) of the pixel that owns the
   // surfel there (each surfel sits at one pixel of the index map).
   mutable std::unique_ptr<std::atomic<std::uint64_t>[]> owner_;

@@ -77,6 +77,8 @@ public:
   /// Whether position[i] has left the cell it is filed in (then moved(i)
   /// must be called). Reads only: safe from several threads at once.
   bool leftItsCell(std::size_t i) const;
+  /// Fetches the cell leftItsCell(i) compares with ahead of time (a hint).
+  void prefetchCell(std::size_t i) const { __builtin_prefetch(&cell_[i]); }
   Surfel get(std::size_t i) const;
 
   std::size_t size() const { return alive_count_; }  ///< live surfels
@@ -155,6 +157,31 @@ private:
   /// order and each in slot order, instead of a heap pop per slot.
   std::map<std::int32_t, std::vector<std::uint32_t>> unstable_due_;
   std::size_t alive_count_ = 0, dropped_ = 0;
+  /// add()'s last cell list and unstable bucket: fusion adds a frame's new
+  /// surfels in pixel order, mostly to the cell and the bucket of the one
+  /// before. Reset where a cell or a bucket is erased, and in a copy (its
+  /// pointers are into this map's containers).
+  struct AddCache {
+    AddCache() = default;
+    AddCache(const AddCache&) {}
+    AddCache& operator=(const AddCache&) {
+      reset();
+      return *this;
+    }
+    AddCache(AddCache&&) noexcept {}
+    AddCache& operator=(AddCache&&) noexcept {
+      reset();
+      return *this;
+    }
+    void reset() {
+      list = nullptr;
+      due = nullptr;
+    }
+    CellKey key = 0;
+    std::vector<std::uint32_t>* list = nullptr;
+    std::int32_t due_time = 0;
+    std::vector<std::uint32_t>* due = nullptr;
+  } add_cache_;
   /// reorder()'s spare arrays, one per element type, kept between calls.
   /// A copy of the map starts without them (they hold nothing of the map).
   struct ReorderScratch {
