@@ -230,6 +230,21 @@ FusionStats SurfelFusion::fuse(SurfelMap& map, const preprocess::FramePyramid& f
               max_r = static_cast<float>(config_.max_radius), growth = static_cast<float>(config_.max_radius_growth);
   // The measurement of pixel (u, v) as a surfel, in world coordinates; the
   // same for updating a surfel (pass 2) and for adding one (pass 3).
+  // measurementConfidence per pixel, computed once for this image size,
+  // principal point and sigma.
+  const std::array<float, 5> alpha_key{static_cast<float>(W), static_cast<float>(H), cx, cy, sigma};
+  if (alpha_key_ != alpha_key) {
+    alpha_.resize(static_cast<std::size_t>(N));
+#pragma omp parallel for schedule(static)
+    for (int v = 0; v < H; ++v) {
+      for (int u = 0; u < W; ++u) {
+        alpha_[static_cast<std::size_t>(v * W + u)] =
+            measurementConfidence(static_cast<float>(u), static_cast<float>(v), cx, cy, sigma);
+      }
+    }
+    alpha_key_ = alpha_key;
+  }
+  const float* alpha = alpha_.data();
   auto measure = [&](int u, int v) {
     const float z = frame.raw_depth.at<float>(v, u);
     const Eigen::Vector3f pc((static_cast<float>(u) - cx) * z / fx, (static_cast<float>(v) - cy) * z / fy, z);
@@ -241,7 +256,7 @@ FusionStats SurfelFusion::fuse(SurfelMap& map, const preprocess::FramePyramid& f
     m.normal = R * ncv;
     m.colour = Eigen::Vector3f(bgr[2], bgr[1], bgr[0]);
     m.radius = surfelRadius(z, fx, ncv.dot(-pc.normalized()), min_cos, max_r);
-    m.confidence = measurementConfidence(static_cast<float>(u), static_cast<float>(v), cx, cy, sigma);
+    m.confidence = alpha[static_cast<std::size_t>(v * W + u)];
     return m;
   };
   std::size_t updated = 0;
@@ -322,13 +337,9 @@ FusionStats SurfelFusion::fuse(SurfelMap& map, const preprocess::FramePyramid& f
     }
   }
   for (const std::vector<Surfel>& row : new_surfels_) {
-    for (const Surfel& s : row) {
-      if (map.add(s) >= 0) {
-        ++stats.added;
-      } else {
-        ++stats.dropped_capacity;
-      }
-    }
+    const std::size_t added = map.add(row);
+    stats.added += added;
+    stats.dropped_capacity += row.size() - added;
   }
 
   // Pass 4: clean-up of surfels no pixel updated, then the owners' bookkeeping.

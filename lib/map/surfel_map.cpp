@@ -100,6 +100,34 @@ std::int64_t SurfelMap::add(const Surfel& s) {
   return i;
 }
 
+std::size_t SurfelMap::add(const std::vector<Surfel>& batch) {
+  constexpr std::size_t kAhead = 8;
+  std::size_t added = 0;
+  for (const Surfel& s : batch) {
+    if (free_.size() > kAhead) {
+      const std::size_t j = free_[free_.size() - 1 - kAhead];  // the slot of the add kAhead from now
+      __builtin_prefetch(&position[j], 1);
+      __builtin_prefetch(&normal[j], 1);
+      __builtin_prefetch(&colour[j], 1);
+      __builtin_prefetch(&confidence[j], 1);
+      __builtin_prefetch(&radius[j], 1);
+      __builtin_prefetch(&p_object[j], 1);
+      __builtin_prefetch(&init_time[j], 1);
+      __builtin_prefetch(&last_update[j], 1);
+      __builtin_prefetch(&instance[j], 1);
+      __builtin_prefetch(&observations[j], 1);
+      __builtin_prefetch(&refine_count[j], 1);
+      __builtin_prefetch(&refine_frames[j], 1);
+      __builtin_prefetch(&label_votes[j], 1);
+      __builtin_prefetch(&alive[j], 1);
+      __builtin_prefetch(&cell_[j], 1);
+      __builtin_prefetch(&slot_in_cell_[j], 1);
+    }
+    added += add(s) >= 0;
+  }
+  return added;
+}
+
 void SurfelMap::unlinkFromCell(std::size_t i) {
   auto it = cells_.find(cell_[i]);
   auto& list = it->second;

@@ -3,6 +3,7 @@
 /// ElasticFusion Sec. 3): association through the rendered index map,
 /// confidence-weighted averaging, new unstable surfels for unmatched pixels,
 /// free-space and redundancy clean-up.
+#include <array>
 #include <atomic>
 #include <cstdint>
 #include <memory>
@@ -156,6 +157,8 @@ private:
   mutable std::vector<std::int64_t> doomed_;     // per pixel: unstable surfel to remove, -1 none
   mutable std::vector<int> merged_;              // per pixel: index-map pixel of a surfel merged into a stable one, -1 none
   mutable std::vector<std::vector<Surfel>> new_surfels_;  // per row: pass 3's new surfels, in pixel order
+  mutable std::vector<float> alpha_;                // per pixel: measurementConfidence
+  mutable std::array<float, 5> alpha_key_{};        // what alpha_ was computed for: width, height, cx, cy, sigma
   // Per index-map pixel: packed (distance, pixel) of the pixel that owns the
   // surfel there (each surfel sits at one pixel of the index map).
   mutable std::unique_ptr<std::atomic<std::uint64_t>[]> owner_;

@@ -70,6 +70,11 @@ public:
 
   /// Adds a surfel; returns its index, or -1 when the map is at capacity.
   std::int64_t add(const Surfel& s);
+  /// Adds surfels in order, taking the slots add() one by one would take,
+  /// with the slots a few adds ahead fetched early (free slots lie
+  /// scattered over the map's arrays). Returns how many were added; the
+  /// rest were dropped at capacity.
+  std::size_t add(const std::vector<Surfel>& batch);
   /// Removes surfel i (its slot is reused later).
   void remove(std::size_t i);
   /// Call after changing position[i]: keeps the spatial index right.
