@@ -228,8 +228,6 @@ FusionStats SurfelFusion::fuse(SurfelMap& map, const preprocess::FramePyramid& f
   // proposing pixels are covered by it and add nothing.
   const float sigma = static_cast<float>(config_.confidence_sigma), min_cos = static_cast<float>(config_.min_incidence_cos),
               max_r = static_cast<float>(config_.max_radius), growth = static_cast<float>(config_.max_radius_growth);
-  // The measurement of pixel (u, v) as a surfel, in world coordinates; the
-  // same for updating a surfel (pass 2) and for adding one (pass 3).
   // measurementConfidence per pixel, computed once for this image size,
   // principal point and sigma.
   const std::array<float, 5> alpha_key{static_cast<float>(W), static_cast<float>(H), cx, cy, sigma};
@@ -245,6 +243,8 @@ FusionStats SurfelFusion::fuse(SurfelMap& map, const preprocess::FramePyramid& f
     alpha_key_ = alpha_key;
   }
   const float* alpha = alpha_.data();
+  // The measurement of pixel (u, v) as a surfel, in world coordinates; the
+  // same for updating a surfel (pass 2) and for adding one (pass 3).
   auto measure = [&](int u, int v) {
     const float z = frame.raw_depth.at<float>(v, u);
     const Eigen::Vector3f pc((static_cast<float>(u) - cx) * z / fx, (static_cast<float>(v) - cy) * z / fy, z);

@@ -60,6 +60,46 @@ TEST(SurfelMap, SpatialIndexFollowsMovesAndRemovals) {
   EXPECT_EQ(cellCoords(cellKey({-3, 7, -1000})), Eigen::Vector3i(-3, 7, -1000));
 }
 
+/// add() keeps the last cell list and unstable bucket it used, and the batch
+/// add fetches slots ahead: both give what one-by-one adds into a fresh
+/// lookup give, also after the cached cell and bucket were erased (a cell
+/// emptied by removals, a bucket taken by the stale check).
+TEST(SurfelMap, BatchAddsTakeTheSlotsAndCellsOfSingleAddsAfterCellsAndBucketsGo) {
+  auto cellMembers = [](const SurfelMap& m, float x) {
+    std::vector<std::uint32_t> got;
+    m.collectInBox({x, 0.0f, 0.0f}, {x, 0.0f, 0.0f}, got);
+    std::sort(got.begin(), got.end());
+    return got;
+  };
+  SurfelMap batched, single;
+  std::vector<Surfel> first;
+  for (int k = 0; k < 40; ++k) first.push_back(at(0.1f + 0.4f * static_cast<float>(k % 4), 0.1f, 0.1f, 1.0f, 0));
+  EXPECT_EQ(batched.add(first), first.size());
+  for (const Surfel& s : first) single.add(s);
+  for (SurfelMap* m : {&batched, &single}) {
+    // Empty the last cell (x in [1.2, 1.6)) and let the frame-0 bucket go.
+    for (std::size_t i = 3; i < m->slots(); i += 4) m->remove(i);
+    EXPECT_EQ(m->removeStaleUnstable(20), 30u);
+  }
+  // Starting in the emptied cell, into the taken bucket's frame: the cache
+  // must not hand out either.
+  std::vector<Surfel> second;
+  for (int k = 0; k < 30; ++k) second.push_back(at(1.3f - 0.4f * static_cast<float>(k % 4), 0.1f, 0.1f, 1.0f, 0));
+  EXPECT_EQ(batched.add(second), second.size());
+  for (const Surfel& s : second) single.add(s);
+  ASSERT_EQ(batched.slots(), single.slots());
+  EXPECT_EQ(batched.size(), 30u);
+  EXPECT_EQ(batched.alive, single.alive);
+  EXPECT_EQ(batched.position, single.position);
+  for (const float x : {0.1f, 0.5f, 0.9f, 1.3f}) {
+    EXPECT_EQ(cellMembers(batched, x), cellMembers(single, x)) << x;
+    EXPECT_FALSE(cellMembers(batched, x).empty()) << x;
+  }
+  // The new surfels are in a bucket of their own: all go at the next check.
+  EXPECT_EQ(batched.removeStaleUnstable(20), 30u);
+  EXPECT_EQ(batched.size(), 0u);
+}
+
 /// The cells inside planes, marked a bit per slot: exactly the surfels of the
 /// cells whose bounding sphere is not outside a plane, and the same set when
 /// the buckets are shared out in parts (as the renderer's threads do).
