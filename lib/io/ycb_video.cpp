@@ -143,6 +143,13 @@ void checkMat5(const fs::path& file) {
   if (size < 128 || d[126] != 'I' || d[127] != 'M') {
     throw InputError(file, "not a little-endian MATLAB v5 file (MAT-file header missing)");
   }
+  // The version word must be 0x0100: matio opens 0x0200 as MATLAB v7.3
+  // (HDF5) and reads any other as a MATLAB v4 file, allocating the name
+  // length the v4 header declares (745 MB from a 160-byte file, CI fuzz
+  // step 2026-12-21).
+  const unsigned version = d[124] | d[125] << 8;
+  if (version == 0x0200) throw InputError(file, "MATLAB v7.3 (HDF5) files are not supported: save it with -v7");
+  if (version != 0x0100) throw InputError(file, "not a MATLAB v5 file (version word is not 0x0100)");
   std::size_t p = 128;
   while (p + 8 <= size) {
     const std::uint32_t type = le32(d + p);
@@ -153,7 +160,9 @@ void checkMat5(const fs::path& file) {
     if (type == 14) {  // miMATRIX
       checkMatrixHeader(file, d + p, static_cast<std::size_t>(8 + n), n);
     } else if (type == 15) {  // miCOMPRESSED: inflate the variable's header only
-      unsigned char head[160] = {};
+      // 512 bytes hold the longest header checked: dimensions (64 bytes),
+      // a 256-byte name and the real part's tag end by byte 368.
+      unsigned char head[512] = {};
       z_stream z{};
       if (inflateInit(&z) != Z_OK) throw InputError(file, "cannot inflate a compressed MATLAB variable");
       z.next_in = const_cast<unsigned char*>(body);

@@ -55,6 +55,13 @@ std::string matFile(std::uint32_t element_bytes, const std::vector<std::uint32_t
   return mat + std::string(padding, '\0');
 }
 
+/// `mat` with the header's version word set to the bytes `lo`, `hi`.
+std::string withVersion(std::string mat, unsigned char lo, unsigned char hi) {
+  mat[124] = static_cast<char>(lo);
+  mat[125] = static_cast<char>(hi);
+  return mat;
+}
+
 }  // namespace
 
 // Regressions from fuzz_ycb_meta: files of a few hundred bytes that made matio
@@ -76,6 +83,11 @@ TEST(YcbVideo, ForgedVariableSizesAreRejectedBeforeMatioAllocates) {
       // read the tag from the next bytes anyway (a name of 4 GB).
       {matFile(35, {6, 8, 6, 0, 5, 8, 3, 8, 1, 0xF6FFFFFFu}, 24), "MATLAB variable header is truncated"},
       {"0000: 4d41 5444 hex dump, not a MAT file", "not a little-endian MATLAB v5 file"},
+      // CI fuzz step, 2026-12-21: version word 0x0108. matio read the file as
+      // MATLAB v4 and allocated the name length that header declared (745 MB).
+      {withVersion(matFile(48, {6, 8, 6, 0, 5, 8, 3, 3, 1, 1, 'K', 0}, 8), 0x08, 0x01), "not a MATLAB v5 file"},
+      // Version 0x0200: matio hands the file to HDF5 (MATLAB v7.3).
+      {withVersion(matFile(48, {6, 8, 6, 0, 5, 8, 3, 3, 1, 1, 'K', 0}, 8), 0x00, 0x02), "MATLAB v7.3 (HDF5) files are not supported"},
   };
   for (const Case& c : cases) {
     test::writeText(f, c.file);
