@@ -3,11 +3,13 @@
 // Run: build/release/bench/instamap_bench_kernels [--benchmark_filter=...]
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <array>
 #ifdef __GLIBC__
 #include <malloc.h>
 
 #include <cmath>
+#include <numeric>
 #endif
 
 #include "instamap/loop/deformation_graph.hpp"
@@ -341,16 +343,51 @@ static void BM_DeformationGraphApply(benchmark::State& state) {
     state.PauseTiming();
     std::vector<Eigen::Vector3f> p = pts, n = normals;
     state.ResumeTiming();
-#pragma omp parallel for schedule(static, 4096)
-    for (long i = 0; i < static_cast<long>(p.size()); ++i) {
-      const auto k = static_cast<std::size_t>(i);
-      l.g.deformSurfel(p[k], n[k], l.g.bind(p[k].cast<double>(), times[k]));
+    // In batches of 256, bound by bindMany() (SIMD search; bind() one by
+    // one with INSTAMAP_SIMD=scalar), as the apply step binds them.
+    const long S = static_cast<long>(p.size());
+#pragma omp parallel
+    {
+      std::array<loop::NodeBinding, 256> b;
+      std::array<std::uint32_t, 256> index;
+#pragma omp for schedule(static, 16)
+      for (long b0 = 0; b0 < S; b0 += 256) {
+        const std::size_t m = static_cast<std::size_t>(std::min(256L, S - b0));
+        for (std::size_t q = 0; q < m; ++q) index[q] = static_cast<std::uint32_t>(b0) + static_cast<std::uint32_t>(q);
+        l.g.bindMany(p.front().data(), times.data(), p.size(), index.data(), m, b.data());
+        for (std::size_t q = 0; q < m; ++q) l.g.deformSurfel(p[index[q]], n[index[q]], b[q]);
+      }
     }
     benchmark::DoNotOptimize(p.data());
     benchmark::DoNotOptimize(n.data());
   }
 }
 BENCHMARK(BM_DeformationGraphApply)->Unit(benchmark::kMillisecond);
+
+// The search alone: a million surfels bound (bindMany in batches of 256).
+static void BM_DeformationGraphBind(benchmark::State& state) {
+  LoopGraph l;
+  std::vector<float> xyz;
+  std::vector<std::int32_t> times;
+  const std::size_t S = 1'000'000;
+  for (std::size_t i = 0; i < S; ++i) {
+    const double a = 2.0 * M_PI * static_cast<double>(i) / static_cast<double>(S);
+    xyz.insert(xyz.end(), {static_cast<float>(2.0 * std::cos(a)), static_cast<float>(2.0 * std::sin(a)), 0.1f});
+    times.push_back(static_cast<std::int32_t>(600 * i / S));
+  }
+  std::vector<std::uint32_t> index(S);
+  std::iota(index.begin(), index.end(), 0u);
+  std::vector<loop::NodeBinding> b(S);
+  for (auto _ : state) {
+#pragma omp parallel for schedule(static, 16)
+    for (long b0 = 0; b0 < static_cast<long>(S); b0 += 256) {
+      const auto q = static_cast<std::size_t>(b0);
+      l.g.bindMany(xyz.data(), times.data(), S, index.data() + q, std::min<std::size_t>(256, S - q), b.data() + q);
+    }
+    benchmark::DoNotOptimize(b.data());
+  }
+}
+BENCHMARK(BM_DeformationGraphBind)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

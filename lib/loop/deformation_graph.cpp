@@ -2,12 +2,15 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <numeric>
 
 #include <Eigen/SVD>
 #include <ceres/ceres.h>
 
 #include "instamap/core/error.hpp"
+#include "instamap/util/simd.hpp"
+#include "node_binding_kernel.hpp"
 
 namespace instamap::loop {
 namespace {
@@ -99,6 +102,37 @@ Eigen::Matrix3d nearestRotation(const Eigen::Matrix3d& M) {
   return svd.matrixU() * D * svd.matrixV().transpose();
 }
 
+/// The binding of a point whose `found` nearest nodes (squared distances,
+/// ascending) are best[0..found), k of them used (bind()'s second half).
+NodeBinding bindingOf(const std::pair<float, int>* best, int found, int k) {
+  NodeBinding b;
+  // Weights (1 - d / d_max)^2, normalised: in single precision, as the
+  // squared distances and the weights themselves are, with one division
+  // for d_max and one for the sum.
+  std::array<float, kMaxNodeNeighbours + 1> dist{};
+  for (int j = 0; j < found; ++j) dist[static_cast<std::size_t>(j)] = std::sqrt(best[static_cast<std::size_t>(j)].first);
+  const int used = std::min(k, found);
+  const float d_max = found > k ? dist[static_cast<std::size_t>(k)] : dist[static_cast<std::size_t>(used - 1)] * 1.5f + 1e-9f;
+  const float inv_d_max = d_max > 0.0f ? 1.0f / d_max : 0.0f;
+  float sum = 0.0f;
+  std::array<float, kMaxNodeNeighbours> w{};
+  for (int j = 0; j < used; ++j) {
+    const float x = 1.0f - dist[static_cast<std::size_t>(j)] * inv_d_max;
+    w[static_cast<std::size_t>(j)] = x * x;
+    sum += w[static_cast<std::size_t>(j)];
+  }
+  b.count = used;
+  // All equally far (d_max = d_k): equal weights.
+  const bool equal = !(sum > 1e-12f);
+  const float inv_sum = equal ? 0.0f : 1.0f / sum;
+  for (int j = 0; j < used; ++j) {
+    const auto J = static_cast<std::size_t>(j);
+    b.node[J] = best[J].second;
+    b.weight[J] = equal ? 1.0f / static_cast<float>(used) : w[J] * inv_sum;
+  }
+  return b;
+}
+
 }  // namespace
 
 void nodeTransformJacobian(const Eigen::Vector3d& g, const Eigen::Vector3d& v, double* J) {
@@ -152,6 +186,7 @@ void DeformationGraph::build(const std::vector<Eigen::Vector3d>& positions, cons
   // The window of nodes nearest in time, per time stamp between the first
   // and the last node's (times outside clamp to the ends).
   windows_.clear();
+  window_first_.clear();
   const int Nn = static_cast<int>(nodes_.size());
   if (Nn > 0) {
     first_time_ = nodes_.front().time;
@@ -174,6 +209,7 @@ void DeformationGraph::build(const std::vector<Eigen::Vector3d>& positions, cons
         }
       }
       windows_.emplace_back(lo, hi);
+      window_first_.push_back(lo);
     }
   }
   gx_.resize(nodes_.size());
@@ -202,9 +238,8 @@ std::pair<int, int> DeformationGraph::window(std::int32_t time) const {
 }
 
 NodeBinding DeformationGraph::bind(const Eigen::Vector3d& p, std::int32_t time) const {
-  NodeBinding b;
   const int N = static_cast<int>(nodes_.size());
-  if (N == 0) return b;
+  if (N == 0) return {};
   const auto [lo, hi] = window(time);
   // The k + 1 nearest in space among them (the last one only sets d_max).
   // Squared distances first, in single precision over the contiguous
@@ -235,31 +270,50 @@ NodeBinding DeformationGraph::bind(const Eigen::Vector3d& p, std::int32_t time) 
       best[static_cast<std::size_t>(at)] = {d, start + j};
     }
   }
-  // Weights (1 - d / d_max)^2, normalised: in single precision, as the
-  // squared distances and the weights themselves are, with one division
-  // for d_max and one for the sum.
-  std::array<float, kMaxNodeNeighbours + 1> dist{};
-  for (int j = 0; j < found; ++j) dist[static_cast<std::size_t>(j)] = std::sqrt(best[static_cast<std::size_t>(j)].first);
-  const int used = std::min(k, found);
-  const float d_max = found > k ? dist[static_cast<std::size_t>(k)] : dist[static_cast<std::size_t>(used - 1)] * 1.5f + 1e-9f;
-  const float inv_d_max = d_max > 0.0f ? 1.0f / d_max : 0.0f;
-  float sum = 0.0f;
-  std::array<float, kMaxNodeNeighbours> w{};
-  for (int j = 0; j < used; ++j) {
-    const float x = 1.0f - dist[static_cast<std::size_t>(j)] * inv_d_max;
-    w[static_cast<std::size_t>(j)] = x * x;
-    sum += w[static_cast<std::size_t>(j)];
+  return bindingOf(best.data(), found, k);
+}
+
+void DeformationGraph::bindMany(const float* xyz, const std::int32_t* time, std::size_t points,
+                                const std::uint32_t* index, std::size_t count, NodeBinding* out) const {
+  std::size_t done = 0;
+  if (!nodes_.empty() && simd::enabled() && points <= static_cast<std::size_t>(INT32_MAX / 3)) {
+    const int C = windows_.front().second - windows_.front().first;  // every window's width
+    const int k = std::min(config_.neighbours, C);
+    const int keep = std::min(C, k + 1);  // bind()'s `found`
+    detail::NodeWindows w;
+    w.gx = gx_.data();
+    w.gy = gy_.data();
+    w.gz = gz_.data();
+    w.first = window_first_.data();
+    w.first_time = first_time_;
+    w.stamps = static_cast<std::int32_t>(window_first_.size());
+    w.width = C;
+    w.keep = keep;
+    w.k = k;
+    std::vector<float> weight(count * static_cast<std::size_t>(keep));
+    std::vector<std::int32_t> node(count * static_cast<std::size_t>(keep));
+    done = detail::nearestNodesSimd(w, xyz, time, index, count, weight.data(), node.data());
+    const int used = std::min(k, keep);
+    for (std::size_t q = 0; q < done; ++q) {
+      const std::size_t e = q * static_cast<std::size_t>(keep);
+      bool complete = true;
+      for (int s = 0; s < keep; ++s) complete = complete && node[e + static_cast<std::size_t>(s)] >= 0;
+      if (!complete) {  // a non-finite position
+        const std::size_t i = index[q];
+        out[q] = bind(Eigen::Vector3f(xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]).cast<double>(), time[i]);
+        continue;
+      }
+      NodeBinding& b = out[q];
+      b = NodeBinding{};
+      b.count = used;
+      std::copy_n(node.data() + e, used, b.node.begin());
+      std::copy_n(weight.data() + e, used, b.weight.begin());
+    }
   }
-  b.count = used;
-  // All equally far (d_max = d_k): equal weights.
-  const bool equal = !(sum > 1e-12f);
-  const float inv_sum = equal ? 0.0f : 1.0f / sum;
-  for (int j = 0; j < used; ++j) {
-    const auto J = static_cast<std::size_t>(j);
-    b.node[J] = best[J].second;
-    b.weight[J] = equal ? 1.0f / static_cast<float>(used) : w[J] * inv_sum;
+  for (std::size_t q = done; q < count; ++q) {
+    const std::size_t i = index[q];
+    out[q] = bind(Eigen::Vector3f(xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]).cast<double>(), time[i]);
   }
-  return b;
 }
 
 Eigen::Vector3d DeformationGraph::deform(const Eigen::Vector3d& p, const NodeBinding& b) const {

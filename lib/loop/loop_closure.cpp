@@ -1,5 +1,7 @@
 #include "instamap/loop/loop_closure.hpp"
 
+#include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 
@@ -294,19 +296,43 @@ std::optional<LoopApplied> LoopCloser::applyPending(map::SurfelMap& map, int now
     const auto S0 = static_cast<std::int64_t>(from), S = static_cast<std::int64_t>(std::min(to, map.slots()));
     std::vector<std::uint8_t> changed(map.slots(), 0);
     std::size_t deformed = 0;
-#pragma omp parallel for schedule(static, 4096) reduction(+ : deformed)
-    for (std::int64_t si = S0; si < S; ++si) {
-      const auto i = static_cast<std::size_t>(si);
-      if (!map.alive[i] || !which(i)) continue;
-      const auto [lo, hi] = graph.window(map.last_update[i]);
-      if (moved_before[static_cast<std::size_t>(hi)] == moved_before[static_cast<std::size_t>(lo)]) continue;
-      const NodeBinding b = graph.bind(map.position[i].cast<double>(), map.last_update[i]);
-      bool any = false;
-      for (int j = 0; j < b.count; ++j) any = any || moved[static_cast<std::size_t>(b.node[static_cast<std::size_t>(j)])];
-      if (!any) continue;
-      graph.deformSurfel(map.position[i], map.normal[i], b);
-      changed[i] = map.leftItsCell(i);
-      ++deformed;
+    if (S <= S0) return deformed;
+    const float* xyz = map.position.front().data();
+    // Blocks of slots: the surfels a block deforms are picked, bound in
+    // batches (DeformationGraph::bindMany: bind()'s nodes, searched in SIMD
+    // lanes), then deformed.
+    constexpr std::int64_t kBlock = 4096;
+    constexpr std::size_t kBatch = 256;
+#pragma omp parallel reduction(+ : deformed)
+    {
+      std::vector<std::uint32_t> pick;
+      pick.reserve(static_cast<std::size_t>(kBlock));
+      std::array<NodeBinding, kBatch> bound;
+#pragma omp for schedule(static)
+      for (std::int64_t b0 = S0; b0 < S; b0 += kBlock) {
+        pick.clear();
+        for (std::int64_t si = b0; si < std::min(S, b0 + kBlock); ++si) {
+          const auto i = static_cast<std::size_t>(si);
+          if (!map.alive[i] || !which(i)) continue;
+          const auto [lo, hi] = graph.window(map.last_update[i]);
+          if (moved_before[static_cast<std::size_t>(hi)] == moved_before[static_cast<std::size_t>(lo)]) continue;
+          pick.push_back(static_cast<std::uint32_t>(i));
+        }
+        for (std::size_t q0 = 0; q0 < pick.size(); q0 += kBatch) {
+          const std::size_t m = std::min(kBatch, pick.size() - q0);
+          graph.bindMany(xyz, map.last_update.data(), map.slots(), pick.data() + q0, m, bound.data());
+          for (std::size_t q = 0; q < m; ++q) {
+            const std::size_t i = pick[q0 + q];
+            const NodeBinding& b = bound[q];
+            bool any = false;
+            for (int j = 0; j < b.count; ++j) any = any || moved[static_cast<std::size_t>(b.node[static_cast<std::size_t>(j)])];
+            if (!any) continue;
+            graph.deformSurfel(map.position[i], map.normal[i], b);
+            changed[i] = map.leftItsCell(i);
+            ++deformed;
+          }
+        }
+      }
     }
     for (auto i = static_cast<std::size_t>(S0); i < static_cast<std::size_t>(S); ++i)
       if (changed[i]) map.moved(i);

@@ -1,6 +1,11 @@
 // Deformation graph (issue 12): binding by time and space, the optimisation
 // meeting rigid constraints, pins holding, regularisation keeping the graph
 // smooth, and the node maths' derivatives.
+#include <cstring>
+#include <limits>
+#include <random>
+#include <string>
+
 #include <gtest/gtest.h>
 
 #include <ceres/jet.h>
@@ -56,6 +61,62 @@ TEST(DeformationGraph, BindingWeightsSumToOneAndSeparateTimes) {
   EXPECT_NEAR(sl, 1.0, 1e-6);
   // The nearest node weighs most.
   EXPECT_GE(early.weight[0], early.weight[3]);
+}
+
+// bindMany() (the SIMD search the loop closure's apply step uses) gives
+// bind()'s nodes and weights bit for bit: graphs smaller and larger than the
+// window, every k, points outside the graph's times, nodes at the same place
+// (ties), lane groups and their remainders, a point with a NaN coordinate.
+TEST(DeformationGraph, BindManyMatchesBindBitForBit) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<float> u(-1.5f, 1.5f);
+  for (const int nodes : {1, 3, 7, 40, 300}) {
+    for (const int k : {1, 2, 4, 8}) {
+      for (const int candidates : {2, 5, 16, 40}) {
+        DeformationGraphConfig cfg;
+        cfg.neighbours = k;
+        cfg.temporal_candidates = candidates;
+        DeformationGraph g(cfg);
+        std::vector<Eigen::Vector3d> p;
+        std::vector<std::int32_t> t;
+        for (int j = 0; j < nodes; ++j) {
+          // Every third node repeats the one before: equal distances.
+          p.push_back(j % 3 == 2 ? p.back() : Eigen::Vector3d(u(rng), u(rng), u(rng)));
+          t.push_back(10 + 3 * j);
+        }
+        g.build(p, t);
+        const int n = 61;  // not a whole number of lane groups
+        std::vector<float> xyz;
+        std::vector<std::int32_t> time;
+        for (int i = 0; i < n; ++i) {
+          // Some points exactly at nodes (a zero distance), some at random.
+          const Eigen::Vector3f q = i % 5 == 0 ? p[static_cast<std::size_t>(i) % p.size()].cast<float>()
+                                               : Eigen::Vector3f(u(rng), u(rng), u(rng));
+          xyz.insert(xyz.end(), {q.x(), q.y(), q.z()});
+          time.push_back(-20 + 7 * i);  // before, within and after the nodes' times
+        }
+        xyz[3 * 17 + 1] = std::numeric_limits<float>::quiet_NaN();
+        std::vector<std::uint32_t> index;
+        for (int i = n - 1; i >= 0; i -= 1 + i % 2) index.push_back(static_cast<std::uint32_t>(i));
+        std::vector<NodeBinding> many(index.size());
+        g.bindMany(xyz.data(), time.data(), static_cast<std::size_t>(n), index.data(), index.size(), many.data());
+        for (std::size_t q = 0; q < index.size(); ++q) {
+          const std::size_t i = index[q];
+          const NodeBinding one =
+              g.bind(Eigen::Vector3f(xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]).cast<double>(), time[i]);
+          SCOPED_TRACE("nodes " + std::to_string(nodes) + ", k " + std::to_string(k) + ", candidates " +
+                       std::to_string(candidates) + ", point " + std::to_string(i));
+          ASSERT_EQ(many[q].count, one.count);
+          for (int j = 0; j < one.count; ++j) {
+            const auto J = static_cast<std::size_t>(j);
+            EXPECT_EQ(many[q].node[J], one.node[J]);
+            EXPECT_EQ(std::memcmp(&many[q].weight[J], &one.weight[J], sizeof(float)), 0)
+                << many[q].weight[J] << " against " << one.weight[J];
+          }
+        }
+      }
+    }
+  }
 }
 
 TEST(DeformationGraph, NodeCountFollowsDensityAndCap) {

@@ -89,6 +89,14 @@ public:
 
   /// The nodes that influence a point at p with time stamp `time`.
   NodeBinding bind(const Eigen::Vector3d& p, std::int32_t time) const;
+  /// bind() for many points at once, with the same result bit for bit:
+  /// points index[0..count) of float arrays of `points` entries (positions
+  /// xyz[3 i + 0..2], time stamps time[i]) into out[0..count). The search
+  /// runs a lane's worth of points at a time in SIMD (Highway, runtime
+  /// dispatch; plain bind() when INSTAMAP_SIMD=scalar). The loop closure's
+  /// apply step binds the map's surfels with it.
+  void bindMany(const float* xyz, const std::int32_t* time, std::size_t points, const std::uint32_t* index,
+                std::size_t count, NodeBinding* out) const;
   /// The nodes [first, last) nearest in time to `time`, among which bind()
   /// chooses (temporal_candidates of them; a table per time stamp).
   std::pair<int, int> window(std::int32_t time) const;
@@ -120,6 +128,7 @@ private:
   std::vector<Node> nodes_;  // ordered by time
   std::vector<std::pair<int, int>> edges_;
   std::vector<std::pair<int, int>> windows_;  // per time stamp from first_time_
+  std::vector<std::int32_t> window_first_;     // windows_' first nodes (bindMany()'s search)
   std::int32_t first_time_ = 0;
   // Node positions as float arrays (bind()'s distances, contiguous per window).
   std::vector<float> gx_, gy_, gz_;
