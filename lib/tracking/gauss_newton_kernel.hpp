@@ -5,6 +5,8 @@
 /// reading the same inputs. Internal to the library.
 #include <cstddef>
 
+#include "instamap/tracking/joint_tracker.hpp"
+
 namespace instamap::tracking::detail {
 
 /// Sums of one system: JtJ upper triangle (21), Jtr (6), icp r^2, rgb r^2,
@@ -31,7 +33,17 @@ struct GaussNewtonInputs {
   double fx, fy, cx, cy;
   double max_d2, min_cos, min_g2, huber_k, depth_gate;
   double w_icp, w_rgb;      ///< w_rgb = 0: no photometric term
+  /// The SIMD rows gather every model sample, never loading a run of
+  /// consecutive model pixels contiguously (the tests check both give the
+  /// same sums, bit for bit).
+  bool gather_only = false;
 };
+
+/// The inputs JointTracker::buildSystem passes (its images and poses, the
+/// config's thresholds).
+GaussNewtonInputs gaussNewtonInputs(const TrackerConfig& config, const preprocess::Level& live,
+                                    const map::ModelLevel& model, const Pose& model_pose, const Pose& T, double w_rgb,
+                                    double rgb_sigma, double w_icp);
 
 /// Adds pixel (u, v)'s ICP and photometric terms to acc (the reference).
 void accumulatePixel(const GaussNewtonInputs& in, int u, int v, double* acc);

@@ -38,6 +38,23 @@ int RowSystem(const GaussNewtonInputs& in, int v, double* acc) {
   const auto MWi = hn::Set(di, MW), three = hn::Set(di, 3), onei = hn::Set(di, 1);
   const auto zeroi = hn::Zero(di), mu_end = hn::Set(di, MW - 1), mv_end = hn::Set(di, MH - 1);
   const bool use_icp = in.w_icp > 0.0, use_rgb = in.w_rgb > 0.0;
+  const auto iota = hn::Iota(di, 0);
+  const int model_pixels = MW * MH;
+  // Consecutive live pixels mostly land on consecutive model pixels (the
+  // camera moves little between frames). When the lanes `used` index a run
+  // base, base + 1, ... with room for the taps either side (`margin` pixels
+  // before, `margin` + N after), contiguous loads replace the gathers: the
+  // used lanes get the same values, the others are masked out as before.
+  // Returns the run's base, or -1 when the lanes do not form one.
+  auto runBase = [&](hn::Mask<decltype(d)> used, decltype(hn::Set(di, 0)) idx, int margin) {
+    if (in.gather_only) return -1;
+    const intptr_t first = hn::FindFirstTrue(d, used);
+    if (first < 0) return -1;
+    const int base = hn::ExtractLane(idx, static_cast<std::size_t>(first)) - static_cast<int>(first);
+    if (base - margin < 0 || base + N + margin > model_pixels) return -1;
+    const auto on_run = hn::Eq(idx, hn::Add(hn::Set(di, base), iota));
+    return hn::AllTrue(di, hn::Or(hn::Not(hn::RebindMask(di, used)), on_run)) ? base : -1;
+  };
 
   V a[kAcc];
   for (V& x : a) x = zero;
@@ -61,9 +78,19 @@ int RowSystem(const GaussNewtonInputs& in, int v, double* acc) {
     J[4] = hn::IfThenElseZero(ok, hn::Sub(hn::Mul(pz, gx), hn::Mul(px, gz)));
     J[5] = hn::IfThenElseZero(ok, hn::Sub(hn::Mul(px, gy), hn::Mul(py, gx)));
   };
-  auto bilinear = [&](const float* img, decltype(hn::Set(di, 0)) i00, V ax, V ay) {
-    const V p00 = hn::GatherIndex(d, img, i00), p01 = hn::GatherIndex(d, img, hn::Add(i00, onei));
-    const V p10 = hn::GatherIndex(d, img, hn::Add(i00, MWi)), p11 = hn::GatherIndex(d, img, hn::Add(hn::Add(i00, MWi), onei));
+  auto bilinear = [&](const float* img, decltype(hn::Set(di, 0)) i00, int run, V ax, V ay) {
+    V p00, p01, p10, p11;
+    if (run >= 0) {
+      p00 = hn::LoadU(d, img + run);
+      p01 = hn::LoadU(d, img + run + 1);
+      p10 = hn::LoadU(d, img + run + MW);
+      p11 = hn::LoadU(d, img + run + MW + 1);
+    } else {
+      p00 = hn::GatherIndex(d, img, i00);
+      p01 = hn::GatherIndex(d, img, hn::Add(i00, onei));
+      p10 = hn::GatherIndex(d, img, hn::Add(i00, MWi));
+      p11 = hn::GatherIndex(d, img, hn::Add(hn::Add(i00, MWi), onei));
+    }
     const V top = hn::MulAdd(ax, hn::Sub(p01, p00), p00), bottom = hn::MulAdd(ax, hn::Sub(p11, p10), p10);
     return hn::MulAdd(ay, hn::Sub(bottom, top), top);
   };
@@ -92,16 +119,24 @@ int RowSystem(const GaussNewtonInputs& in, int v, double* acc) {
     const auto mu = hn::IfThenElseZero(vi, hn::ConvertTo(di, hn::IfThenElseZero(valid, hn::Add(x, half))));
     const auto mv = hn::IfThenElseZero(vi, hn::ConvertTo(di, hn::IfThenElseZero(valid, hn::Add(y, half))));
     const auto m = hn::Add(hn::Mul(mv, MWi), mu);
-    const auto m3 = hn::Mul(m, three);
+    // The model pixels' run, with room for the depth taps a row up and down.
+    const int m_run = runBase(valid, m, MW + 1);
 
     // Eq. (2): point-to-plane ICP with projective data association.
     {
-      const V vmx = hn::GatherIndex(d, in.model_vertex, m3);
-      const V vmy = hn::GatherIndex(d, in.model_vertex, hn::Add(m3, onei));
-      const V vmz = hn::GatherIndex(d, in.model_vertex, hn::Add(m3, hn::Set(di, 2)));
-      const V nmx = hn::GatherIndex(d, in.model_normal, m3);
-      const V nmy = hn::GatherIndex(d, in.model_normal, hn::Add(m3, onei));
-      const V nmz = hn::GatherIndex(d, in.model_normal, hn::Add(m3, hn::Set(di, 2)));
+      V vmx, vmy, vmz, nmx, nmy, nmz;
+      if (m_run >= 0) {
+        hn::LoadInterleaved3(d, in.model_vertex + 3 * static_cast<std::ptrdiff_t>(m_run), vmx, vmy, vmz);
+        hn::LoadInterleaved3(d, in.model_normal + 3 * static_cast<std::ptrdiff_t>(m_run), nmx, nmy, nmz);
+      } else {
+        const auto m3 = hn::Mul(m, three);
+        vmx = hn::GatherIndex(d, in.model_vertex, m3);
+        vmy = hn::GatherIndex(d, in.model_vertex, hn::Add(m3, onei));
+        vmz = hn::GatherIndex(d, in.model_vertex, hn::Add(m3, hn::Set(di, 2)));
+        nmx = hn::GatherIndex(d, in.model_normal, m3);
+        nmy = hn::GatherIndex(d, in.model_normal, hn::Add(m3, onei));
+        nmz = hn::GatherIndex(d, in.model_normal, hn::Add(m3, hn::Set(di, 2)));
+      }
       V nx, ny, nz;
       hn::LoadInterleaved3(d, in.live_normal + 3 * (row + u), nx, ny, nz);
       auto ok = hn::And(valid, hn::And(hn::Not(hn::IsNaN(vmx)), hn::Not(hn::IsNaN(nx))));
@@ -126,19 +161,30 @@ int RowSystem(const GaussNewtonInputs& in, int v, double* acc) {
 
     // Eq. (4): photometric error against the predicted model intensity.
     if (!use_rgb) continue;
-    const V md = hn::GatherIndex(d, in.model_depth, m);
+    const V md = m_run >= 0 ? hn::LoadU(d, in.model_depth + m_run) : hn::GatherIndex(d, in.model_depth, m);
     auto ok = hn::And(valid, hn::And(hn::Gt(md, zero), hn::Le(hn::Abs(hn::Sub(md, qz)), gate)));
     // The model image must be filled around the sample (no gradient across holes).
     ok = hn::And(ok, hn::RebindMask(d, hn::And(hn::And(hn::Gt(mu, zeroi), hn::Gt(mv, zeroi)),
                                               hn::And(hn::Lt(mu, mu_end), hn::Lt(mv, mv_end)))));
     if (hn::AllFalse(d, ok)) continue;
     {
-      // Neighbour indices only on lanes inside the border (others read pixel 0).
-      const auto inside = hn::RebindMask(di, ok);
-      const auto left = hn::IfThenElseZero(inside, hn::Sub(m, onei)), right = hn::IfThenElseZero(inside, hn::Add(m, onei));
-      const auto up = hn::IfThenElseZero(inside, hn::Sub(m, MWi)), down = hn::IfThenElseZero(inside, hn::Add(m, MWi));
-      const V dl = hn::GatherIndex(d, in.model_depth, left), dr = hn::GatherIndex(d, in.model_depth, right);
-      const V du = hn::GatherIndex(d, in.model_depth, up), dd = hn::GatherIndex(d, in.model_depth, down);
+      V dl, dr, du, dd;
+      if (m_run >= 0) {
+        const float* md0 = in.model_depth + m_run;
+        dl = hn::LoadU(d, md0 - 1);
+        dr = hn::LoadU(d, md0 + 1);
+        du = hn::LoadU(d, md0 - MW);
+        dd = hn::LoadU(d, md0 + MW);
+      } else {
+        // Neighbour indices only on lanes inside the border (others read pixel 0).
+        const auto inside = hn::RebindMask(di, ok);
+        const auto left = hn::IfThenElseZero(inside, hn::Sub(m, onei)), right = hn::IfThenElseZero(inside, hn::Add(m, onei));
+        const auto up = hn::IfThenElseZero(inside, hn::Sub(m, MWi)), down = hn::IfThenElseZero(inside, hn::Add(m, MWi));
+        dl = hn::GatherIndex(d, in.model_depth, left);
+        dr = hn::GatherIndex(d, in.model_depth, right);
+        du = hn::GatherIndex(d, in.model_depth, up);
+        dd = hn::GatherIndex(d, in.model_depth, down);
+      }
       ok = hn::And(ok, hn::And(hn::And(hn::Gt(dl, zero), hn::Gt(dr, zero)), hn::And(hn::Gt(du, zero), hn::Gt(dd, zero))));
     }
     // Bilinear samples need x in [0, MW - 1) and y in [0, MH - 1).
@@ -149,9 +195,11 @@ int RowSystem(const GaussNewtonInputs& in, int v, double* acc) {
     const auto x0 = hn::ConvertTo(di, xs), y0 = hn::ConvertTo(di, ys);
     const V ax = hn::Sub(xs, hn::ConvertTo(d, x0)), ay = hn::Sub(ys, hn::ConvertTo(d, y0));
     const auto i00 = hn::IfThenElseZero(oki, hn::Add(hn::Mul(y0, MWi), x0));
-    const V im = bilinear(in.model_intensity, i00, ax, ay);
-    const V gx = bilinear(in.model_grad_x, i00, ax, ay);
-    const V gy = bilinear(in.model_grad_y, i00, ax, ay);
+    // The bilinear taps' run: room for the pixel right and the row down.
+    const int i_run = runBase(ok, i00, MW + 1);
+    const V im = bilinear(in.model_intensity, i00, i_run, ax, ay);
+    const V gx = bilinear(in.model_grad_x, i00, i_run, ax, ay);
+    const V gy = bilinear(in.model_grad_y, i00, i_run, ax, ay);
     ok = hn::And(ok, hn::Ge(hn::MulAdd(gx, gx, hn::Mul(gy, gy)), min_g2));
     if (hn::AllFalse(d, ok)) continue;
     const V il = hn::LoadU(d, in.live_intensity + row + u);

@@ -101,12 +101,12 @@ const float* plane(const cv::Mat& m, int type, const char* what) {
 
 }  // namespace
 
-void JointTracker::buildSystem(const preprocess::Level& live, const map::ModelLevel& model, const Pose& model_pose,
-                               const Pose& T, double w_rgb, double rgb_sigma, Eigen::Matrix<double, 6, 6>& A,
-                               Eigen::Matrix<double, 6, 1>& b, std::size_t& icp_n, std::size_t& rgb_n, double& icp_sq,
-                               double& rgb_sq, double w_icp) const {
-  using detail::kAcc;
-  detail::GaussNewtonInputs in{};
+namespace detail {
+
+GaussNewtonInputs gaussNewtonInputs(const TrackerConfig& config, const preprocess::Level& live,
+                                    const map::ModelLevel& model, const Pose& model_pose, const Pose& T, double w_rgb,
+                                    double rgb_sigma, double w_icp) {
+  GaussNewtonInputs in{};
   in.live_vertex = plane(live.vertex, CV_32FC3, "live vertex map");
   in.live_normal = plane(live.normal, CV_32FC3, "live normal map");
   in.live_intensity = plane(live.intensity, CV_32F, "live intensity");
@@ -137,13 +137,24 @@ void JointTracker::buildSystem(const preprocess::Level& live, const map::ModelLe
   in.fy = live.K.fy;
   in.cx = live.K.cx;
   in.cy = live.K.cy;
-  in.max_d2 = config_.icp_max_distance * config_.icp_max_distance;
-  in.min_cos = std::cos(config_.icp_max_angle_deg * M_PI / 180.0);
-  in.min_g2 = config_.rgb_min_gradient * config_.rgb_min_gradient;
-  in.huber_k = config_.rgb_huber_k * rgb_sigma;
-  in.depth_gate = config_.rgb_depth_gate;
+  in.max_d2 = config.icp_max_distance * config.icp_max_distance;
+  in.min_cos = std::cos(config.icp_max_angle_deg * M_PI / 180.0);
+  in.min_g2 = config.rgb_min_gradient * config.rgb_min_gradient;
+  in.huber_k = config.rgb_huber_k * rgb_sigma;
+  in.depth_gate = config.rgb_depth_gate;
   in.w_icp = w_icp;
   in.w_rgb = use_rgb ? w_rgb : 0.0;
+  return in;
+}
+
+}  // namespace detail
+
+void JointTracker::buildSystem(const preprocess::Level& live, const map::ModelLevel& model, const Pose& model_pose,
+                               const Pose& T, double w_rgb, double rgb_sigma, Eigen::Matrix<double, 6, 6>& A,
+                               Eigen::Matrix<double, 6, 1>& b, std::size_t& icp_n, std::size_t& rgb_n, double& icp_sq,
+                               double& rgb_sq, double w_icp) const {
+  using detail::kAcc;
+  const detail::GaussNewtonInputs in = detail::gaussNewtonInputs(config_, live, model, model_pose, T, w_rgb, rgb_sigma, w_icp);
   const int W = in.width, H = in.height;
   const bool vectorised = config_.simd && simd::enabled();
   double acc[kAcc] = {0};

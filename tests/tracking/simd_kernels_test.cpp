@@ -1,5 +1,7 @@
 // The SIMD Gauss-Newton rows against the double reference, on every Highway
 // target this build compiled and this CPU runs (util/simd.hpp).
+#include <cstring>
+
 #include <gtest/gtest.h>
 
 #include <hwy/targets.h>
@@ -13,6 +15,7 @@
 #include "instamap/synth/sequence_writer.hpp"
 #include "instamap/tracking/joint_tracker.hpp"
 #include "instamap/util/simd.hpp"
+#include "../../lib/tracking/gauss_newton_kernel.hpp"
 
 using namespace instamap;
 
@@ -113,6 +116,40 @@ TEST_F(SimdTargets, GaussNewtonRowsMatchTheReferenceOnEveryTarget) {
         if (w_rgb > 0) {
           EXPECT_GT(ref.rgb_n, 100u) << what;
         }
+      }
+    }
+  }
+}
+
+// The rows load a run of consecutive model pixels contiguously instead of
+// gathering it: the sums must be the gathered ones bit for bit, row by row,
+// on every target and level, with and without the photometric term (with the
+// scenario's small motion most lane groups are such runs).
+TEST_F(SimdTargets, ContiguousRunsGiveTheGatheredSumsBitForBit) {
+  Scenario s;
+  Pose T = s.last;
+  T.translation() += Eigen::Vector3d(0.004, -0.003, 0.001);
+  T.linear() = T.linear() * Eigen::AngleAxisd(0.5 * M_PI / 180, Eigen::Vector3d(0.3, 1, 0.2).normalized()).toRotationMatrix();
+  for (const std::int64_t target : hwy::SupportedAndGeneratedTargets()) {
+    hwy::SetSupportedTargetsForTest(target);
+    for (int l = 0; l < preprocess::kLevels; ++l) {
+      const auto L = static_cast<std::size_t>(l);
+      for (const double w_rgb : {0.0, 0.01}) {
+        SCOPED_TRACE(std::string(hwy::TargetName(target)) + " level " + std::to_string(l) + " w_rgb " +
+                     std::to_string(w_rgb));
+        tracking::detail::GaussNewtonInputs in = tracking::detail::gaussNewtonInputs(
+            tracking::TrackerConfig{}, s.frame.levels[L], s.model.levels[L], s.model.pose, T, w_rgb, 0.03, 1.0);
+        double pairs = 0;
+        for (int v = 0; v < in.height; ++v) {
+          double runs[tracking::detail::kAcc] = {0}, gathered[tracking::detail::kAcc] = {0};
+          in.gather_only = false;
+          const int n = tracking::detail::accumulateRowSimd(in, v, runs);
+          in.gather_only = true;
+          ASSERT_EQ(tracking::detail::accumulateRowSimd(in, v, gathered), n);
+          ASSERT_EQ(std::memcmp(runs, gathered, sizeof runs), 0) << "row " << v;
+          pairs += runs[tracking::detail::kIcpN];
+        }
+        EXPECT_GT(pairs, 100.0);
       }
     }
   }
