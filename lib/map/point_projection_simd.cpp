@@ -19,14 +19,26 @@ namespace hn = hwy::HWY_NAMESPACE;
 /// their xyz triples gathered at element offsets ix (of x) from the position
 /// and normal arrays, three-term sums as a + (b + c). (Vectors are passed
 /// one by one: sizeless SVE vectors cannot live in arrays or structs.)
+/// When the lane group's surfels are consecutive slots (`run` >= 0, the
+/// first one's slot; culled candidates come in memory order, so they often
+/// are), the triples are loaded contiguously instead: the same values.
 template <class D, class VI, class V = hn::Vec<D>>
-HWY_INLINE void ToCamera(D d, const PointProjection& c, const float* position, const float* normal, VI ix, V& x, V& y,
-                         V& z, V& nx, V& ny, V& nz) {
-  const VI one = hn::Set(hn::DFromV<VI>(), 1);
-  const VI iy = hn::Add(ix, one), iz = hn::Add(iy, one);
-  const V px = hn::GatherIndex(d, position, ix), py = hn::GatherIndex(d, position, iy),
-          pz = hn::GatherIndex(d, position, iz);
-  const V qx = hn::GatherIndex(d, normal, ix), qy = hn::GatherIndex(d, normal, iy), qz = hn::GatherIndex(d, normal, iz);
+HWY_INLINE void ToCamera(D d, const PointProjection& c, const float* position, const float* normal, VI ix,
+                         std::int64_t run, V& x, V& y, V& z, V& nx, V& ny, V& nz) {
+  V px, py, pz, qx, qy, qz;
+  if (run >= 0) {
+    hn::LoadInterleaved3(d, position + 3 * run, px, py, pz);
+    hn::LoadInterleaved3(d, normal + 3 * run, qx, qy, qz);
+  } else {
+    const VI one = hn::Set(hn::DFromV<VI>(), 1);
+    const VI iy = hn::Add(ix, one), iz = hn::Add(iy, one);
+    px = hn::GatherIndex(d, position, ix);
+    py = hn::GatherIndex(d, position, iy);
+    pz = hn::GatherIndex(d, position, iz);
+    qx = hn::GatherIndex(d, normal, ix);
+    qy = hn::GatherIndex(d, normal, iy);
+    qz = hn::GatherIndex(d, normal, iz);
+  }
   const float* R = c.R;
   auto row = [&](int r, V a, V b, V e) {
     return hn::Add(hn::Mul(hn::Set(d, R[3 * r]), a),
@@ -38,6 +50,14 @@ HWY_INLINE void ToCamera(D d, const PointProjection& c, const float* position, c
   nx = row(0, qx, qy, qz);
   ny = row(1, qx, qy, qz);
   nz = row(2, qx, qy, qz);
+}
+
+/// The first slot of index[0..N) when they are consecutive slots, else -1.
+template <class DU>
+HWY_INLINE std::int64_t SlotRun(DU du, const std::uint32_t* index) {
+  const auto i = hn::LoadU(du, index);
+  const std::uint32_t first = index[0];
+  return hn::AllTrue(du, hn::Eq(i, hn::Add(hn::Set(du, first), hn::Iota(du, 0)))) ? static_cast<std::int64_t>(first) : -1;
 }
 
 void ProjectPoints(const PointProjection& c, const float* position, const float* normal, const std::uint32_t* index,
@@ -56,7 +76,7 @@ void ProjectPoints(const PointProjection& c, const float* position, const float*
     // Element offsets of x (indices below INT32_MAX / 3: the caller checks).
     const auto ix = hn::Mul(hn::BitCast(di, hn::LoadU(hn::RebindToUnsigned<decltype(d)>(), index + k)), three);
     hn::Vec<decltype(d)> x, y, z, nx, ny, nz;
-    ToCamera(d, p, position, normal, ix, x, y, z, nx, ny, nz);
+    ToCamera(d, p, position, normal, ix, SlotRun(hn::RebindToUnsigned<decltype(d)>(), index + k), x, y, z, nx, ny, nz);
     auto ok = hn::And(hn::Ge(z, near), hn::Le(z, far));
     const auto facing = hn::Add(hn::Mul(nx, x), hn::Add(hn::Mul(ny, y), hn::Mul(nz, z)));
     ok = hn::And(ok, hn::Lt(facing, zero));
@@ -94,7 +114,8 @@ void ProjectDiscs(const PointProjection& c, float max_r, const float* position, 
     // Element offsets of x (indices below INT32_MAX / 3: the caller checks).
     const auto ix = hn::Mul(i, three);
     hn::Vec<decltype(d)> x, y, z, nx, ny, nz;
-    ToCamera(d, p, position, normal, ix, x, y, z, nx, ny, nz);
+    const std::int64_t run = SlotRun(hn::RebindToUnsigned<decltype(d)>(), index + k);
+    ToCamera(d, p, position, normal, ix, run, x, y, z, nx, ny, nz);
     hn::StoreU(x, d, out.c[0] + k);
     hn::StoreU(y, d, out.c[1] + k);
     hn::StoreU(z, d, out.c[2] + k);
@@ -105,7 +126,7 @@ void ProjectDiscs(const PointProjection& c, float max_r, const float* position, 
     const auto ok = hn::And(hn::And(hn::Ge(z, near), hn::Le(z, far)), hn::Lt(facing, zero));
     // Refused lanes may divide by zero or below; they are zeroed before the
     // conversions (none overflows) and their boxes set empty.
-    const auto r = hn::GatherIndex(d, radius, i);
+    const auto r = run >= 0 ? hn::LoadU(d, radius + run) : hn::GatherIndex(d, radius, i);
     const auto u = hn::Add(hn::Div(hn::Mul(fx, x), z), cx), v = hn::Add(hn::Div(hn::Mul(fy, y), z), cy);
     const auto rp = hn::Min(rmax, hn::Div(hn::Mul(r, fx), z));
     const auto u0 = hn::Min(Wf, hn::Max(zero, hn::Ceil(hn::Sub(u, rp))));
