@@ -185,14 +185,15 @@ void DeformationGraph::build(const std::vector<Eigen::Vector3d>& positions, cons
   }
   // The window of nodes nearest in time, per time stamp between the first
   // and the last node's (times outside clamp to the ends).
-  windows_.clear();
   window_first_.clear();
+  window_width_ = 0;
   const int Nn = static_cast<int>(nodes_.size());
   if (Nn > 0) {
     first_time_ = nodes_.front().time;
     const std::int32_t last = nodes_.back().time;
     const int C = std::min(Nn, std::max(config_.temporal_candidates, config_.neighbours + 1));
-    windows_.reserve(static_cast<std::size_t>(last - first_time_) + 1);
+    window_width_ = C;  // every window holds C nodes
+    window_first_.reserve(static_cast<std::size_t>(last - first_time_) + 1);
     int start = 0;  // first node with time >= t
     for (std::int64_t t = first_time_; t <= last; ++t) {
       while (start < Nn && nodes_[static_cast<std::size_t>(start)].time < t) ++start;
@@ -208,7 +209,6 @@ void DeformationGraph::build(const std::vector<Eigen::Vector3d>& positions, cons
           if (dh <= dl) ++hi; else --lo;
         }
       }
-      windows_.emplace_back(lo, hi);
       window_first_.push_back(lo);
     }
   }
@@ -231,10 +231,11 @@ void DeformationGraph::build(const std::vector<Eigen::Vector3d>& positions, cons
 }
 
 std::pair<int, int> DeformationGraph::window(std::int32_t time) const {
-  if (windows_.empty()) return {0, 0};
+  if (window_first_.empty()) return {0, 0};
   const std::int64_t i = std::clamp<std::int64_t>(static_cast<std::int64_t>(time) - first_time_, 0,
-                                                  static_cast<std::int64_t>(windows_.size()) - 1);
-  return windows_[static_cast<std::size_t>(i)];
+                                                  static_cast<std::int64_t>(window_first_.size()) - 1);
+  const int lo = window_first_[static_cast<std::size_t>(i)];
+  return {lo, lo + window_width_};
 }
 
 NodeBinding DeformationGraph::bind(const Eigen::Vector3d& p, std::int32_t time) const {
@@ -275,44 +276,50 @@ NodeBinding DeformationGraph::bind(const Eigen::Vector3d& p, std::int32_t time) 
 
 void DeformationGraph::bindMany(const float* xyz, const std::int32_t* time, std::size_t points,
                                 const std::uint32_t* index, std::size_t count, NodeBinding* out) const {
-  std::size_t done = 0;
-  if (!nodes_.empty() && simd::enabled() && points <= static_cast<std::size_t>(INT32_MAX / 3)) {
-    const int C = windows_.front().second - windows_.front().first;  // every window's width
-    const int k = std::min(config_.neighbours, C);
-    const int keep = std::min(C, k + 1);  // bind()'s `found`
-    detail::NodeWindows w;
-    w.gx = gx_.data();
-    w.gy = gy_.data();
-    w.gz = gz_.data();
-    w.first = window_first_.data();
-    w.first_time = first_time_;
-    w.stamps = static_cast<std::int32_t>(window_first_.size());
-    w.width = C;
-    w.keep = keep;
-    w.k = k;
-    std::vector<float> weight(count * static_cast<std::size_t>(keep));
-    std::vector<std::int32_t> node(count * static_cast<std::size_t>(keep));
-    done = detail::nearestNodesSimd(w, xyz, time, index, count, weight.data(), node.data());
-    const int used = std::min(k, keep);
+  auto bindOne = [&](std::size_t q) {  // the scalar code: tails and non-finite points
+    const std::size_t i = index[q];
+    out[q] = bind(Eigen::Vector3f(xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]).cast<double>(), time[i]);
+  };
+  if (nodes_.empty() || !simd::enabled() || points > static_cast<std::size_t>(INT32_MAX / 3)) {
+    for (std::size_t q = 0; q < count; ++q) bindOne(q);
+    return;
+  }
+  const int C = window_width_;
+  const int k = std::min(config_.neighbours, C);
+  const int keep = std::min(C, k + 1);  // bind()'s `found`
+  const int used = std::min(k, keep);
+  detail::NodeWindows w;
+  w.gx = gx_.data();
+  w.gy = gy_.data();
+  w.gz = gz_.data();
+  w.first = window_first_.data();
+  w.first_time = first_time_;
+  w.stamps = static_cast<std::int32_t>(window_first_.size());
+  w.width = C;
+  w.keep = keep;
+  w.k = k;
+  // In chunks whose results fit on the stack (no allocation per call).
+  constexpr std::size_t kChunk = 256;
+  std::array<float, kChunk * (kMaxNodeNeighbours + 1)> weight;
+  std::array<std::int32_t, kChunk * (kMaxNodeNeighbours + 1)> node;
+  for (std::size_t q0 = 0; q0 < count; q0 += kChunk) {
+    const std::size_t m = std::min(kChunk, count - q0);
+    const std::size_t done = detail::nearestNodesSimd(w, xyz, time, index + q0, m, weight.data(), node.data());
     for (std::size_t q = 0; q < done; ++q) {
       const std::size_t e = q * static_cast<std::size_t>(keep);
       bool complete = true;
       for (int s = 0; s < keep; ++s) complete = complete && node[e + static_cast<std::size_t>(s)] >= 0;
       if (!complete) {  // a non-finite position
-        const std::size_t i = index[q];
-        out[q] = bind(Eigen::Vector3f(xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]).cast<double>(), time[i]);
+        bindOne(q0 + q);
         continue;
       }
-      NodeBinding& b = out[q];
+      NodeBinding& b = out[q0 + q];
       b = NodeBinding{};
       b.count = used;
       std::copy_n(node.data() + e, used, b.node.begin());
       std::copy_n(weight.data() + e, used, b.weight.begin());
     }
-  }
-  for (std::size_t q = done; q < count; ++q) {
-    const std::size_t i = index[q];
-    out[q] = bind(Eigen::Vector3f(xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]).cast<double>(), time[i]);
+    for (std::size_t q = done; q < m; ++q) bindOne(q0 + q);
   }
 }
 

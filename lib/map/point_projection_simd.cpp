@@ -52,12 +52,13 @@ HWY_INLINE void ToCamera(D d, const PointProjection& c, const float* position, c
   nz = row(2, qx, qy, qz);
 }
 
-/// The first slot of index[0..N) when they are consecutive slots, else -1.
-template <class DU>
-HWY_INLINE std::int64_t SlotRun(DU du, const std::uint32_t* index) {
-  const auto i = hn::LoadU(du, index);
-  const std::uint32_t first = index[0];
-  return hn::AllTrue(du, hn::Eq(i, hn::Add(hn::Set(du, first), hn::Iota(du, 0)))) ? static_cast<std::int64_t>(first) : -1;
+/// The first slot of a lane group's slots `i` when they are consecutive
+/// slots, else -1.
+template <class VI>
+HWY_INLINE std::int64_t SlotRun(VI i) {
+  const hn::DFromV<VI> di;
+  const auto first = hn::GetLane(i);
+  return hn::AllTrue(di, hn::Eq(i, hn::Add(hn::Set(di, first), hn::Iota(di, 0)))) ? static_cast<std::int64_t>(first) : -1;
 }
 
 void ProjectPoints(const PointProjection& c, const float* position, const float* normal, const std::uint32_t* index,
@@ -74,9 +75,10 @@ void ProjectPoints(const PointProjection& c, const float* position, const float*
   std::size_t k = 0;
   for (; k + N <= count; k += N) {
     // Element offsets of x (indices below INT32_MAX / 3: the caller checks).
-    const auto ix = hn::Mul(hn::BitCast(di, hn::LoadU(hn::RebindToUnsigned<decltype(d)>(), index + k)), three);
+    const auto i = hn::BitCast(di, hn::LoadU(hn::RebindToUnsigned<decltype(d)>(), index + k));
+    const auto ix = hn::Mul(i, three);
     hn::Vec<decltype(d)> x, y, z, nx, ny, nz;
-    ToCamera(d, p, position, normal, ix, SlotRun(hn::RebindToUnsigned<decltype(d)>(), index + k), x, y, z, nx, ny, nz);
+    ToCamera(d, p, position, normal, ix, SlotRun(i), x, y, z, nx, ny, nz);
     auto ok = hn::And(hn::Ge(z, near), hn::Le(z, far));
     const auto facing = hn::Add(hn::Mul(nx, x), hn::Add(hn::Mul(ny, y), hn::Mul(nz, z)));
     ok = hn::And(ok, hn::Lt(facing, zero));
@@ -114,7 +116,7 @@ void ProjectDiscs(const PointProjection& c, float max_r, const float* position, 
     // Element offsets of x (indices below INT32_MAX / 3: the caller checks).
     const auto ix = hn::Mul(i, three);
     hn::Vec<decltype(d)> x, y, z, nx, ny, nz;
-    const std::int64_t run = SlotRun(hn::RebindToUnsigned<decltype(d)>(), index + k);
+    const std::int64_t run = SlotRun(i);
     ToCamera(d, p, position, normal, ix, run, x, y, z, nx, ny, nz);
     hn::StoreU(x, d, out.c[0] + k);
     hn::StoreU(y, d, out.c[1] + k);

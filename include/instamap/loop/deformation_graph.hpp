@@ -127,8 +127,10 @@ private:
   DeformationGraphConfig config_;
   std::vector<Node> nodes_;  // ordered by time
   std::vector<std::pair<int, int>> edges_;
-  std::vector<std::pair<int, int>> windows_;  // per time stamp from first_time_
-  std::vector<std::int32_t> window_first_;     // windows_' first nodes (bindMany()'s search)
+  // Per time stamp from first_time_: the first node of its window; every
+  // window holds window_width_ nodes (window(), bind(), bindMany()).
+  std::vector<std::int32_t> window_first_;
+  int window_width_ = 0;
   std::int32_t first_time_ = 0;
   // Node positions as float arrays (bind()'s distances, contiguous per window).
   std::vector<float> gx_, gy_, gz_;
