@@ -383,7 +383,8 @@ Pose DeformationGraph::deformPose(const Pose& T, const NodeBinding& b) const {
   return out;
 }
 
-DeformationSolve DeformationGraph::optimise(const std::vector<DeformationConstraint>& constraints) {
+DeformationSolve DeformationGraph::optimise(const std::vector<DeformationConstraint>& constraints, int iterations,
+                                            double initial_radius) {
   DeformationSolve s;
   if (nodes_.empty() || constraints.empty()) return s;
   const std::size_t N = nodes_.size();
@@ -434,7 +435,8 @@ DeformationSolve DeformationGraph::optimise(const std::vector<DeformationConstra
   // Eigen's sparse Cholesky: 102-106 ms against SuiteSparse's 183-207 ms
   // (wall clock; its CPU time 120-141 ms) on BM_DeformationGraphSolve here.
   o.sparse_linear_algebra_library_type = ceres::EIGEN_SPARSE;
-  o.max_num_iterations = config_.iterations;
+  o.max_num_iterations = iterations > 0 ? iterations : config_.iterations;
+  if (initial_radius > 0.0) o.initial_trust_region_radius = initial_radius;
   o.num_threads = 1;  // the mapper's OpenMP threads own the cores
   o.logging_type = ceres::SILENT;
   o.minimizer_progress_to_stdout = false;
@@ -444,6 +446,8 @@ DeformationSolve DeformationGraph::optimise(const std::vector<DeformationConstra
   s.solved = summary.IsSolutionUsable();
   s.cost_before = summary.initial_cost;
   s.cost_after = summary.final_cost;
+  s.converged = summary.termination_type == ceres::CONVERGENCE;
+  if (!summary.iterations.empty()) s.trust_region_radius = summary.iterations.back().trust_region_radius;
   if (s.solved) {
     for (std::size_t j = 0; j < N; ++j) {
       Node& n = nodes_[j];

@@ -259,12 +259,20 @@ std::optional<LoopApplied> LoopCloser::applyPending(map::SurfelMap& map, int now
   auto t_apply = Clock::now();
   Pending& P = *pending_;
   if (P.stage == -1) {
-    // The deferred optimisation, and the check that can still refuse the closure.
-    const DeformationSolve s = P.graph.optimise(P.constraints);
-    P.constraints = {};
-    P.error_before = s.mean_error_before;
+    // The deferred optimisation (in parts of solve_iterations_per_frame
+    // iterations, one per frame), and the check that can still refuse the closure.
+    const int total = P.graph.config().iterations;
+    const int part = config_.defer_apply && config_.solve_iterations_per_frame > 0
+                         ? std::min(config_.solve_iterations_per_frame, total - P.solve_iterations)
+                         : total - P.solve_iterations;
+    const DeformationSolve s = P.graph.optimise(P.constraints, part, P.trust_radius);
+    if (P.solve_iterations == 0) P.error_before = s.mean_error_before;
+    P.solve_iterations += part;
+    P.trust_radius = s.trust_region_radius;
     P.error_after = s.mean_error_after;
-    P.solve_ms = std::chrono::duration<double, std::milli>(Clock::now() - t_apply).count();
+    P.solve_ms += std::chrono::duration<double, std::milli>(Clock::now() - t_apply).count();
+    if (s.solved && !s.converged && P.solve_iterations < total) return std::nullopt;  // the next part next frame
+    P.constraints = {};
     std::string problem;
     if (!s.solved) {
       problem = "the deformation graph did not converge";

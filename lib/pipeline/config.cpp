@@ -269,6 +269,9 @@ void visitAll(Visitor& v, MapperConfig& c) {
   v.field("apply_chunk_slots", lc.apply_chunk_slots,
           "with defer_apply: map slots the second pass deforms per frame, continuing in the following frames, the merging "
           "with the last part (0: the whole second pass in one frame)", {0, 1e9});
+  v.field("solve_iterations_per_frame", lc.solve_iterations_per_frame,
+          "with defer_apply: Levenberg-Marquardt iterations of the graph's optimisation per frame (of graph_iterations), "
+          "continuing at the end of the following frames (0: the whole optimisation in one frame)", {0, 1000});
   v.field("graph_surfels_per_node", lc.graph.surfels_per_node, "deformation graph: one node per this many surfels", {1, 1e7});
   v.field("graph_max_nodes", lc.graph.max_nodes, "deformation graph: most nodes", {2, 100000});
   v.field("graph_neighbours", lc.graph.neighbours, "deformation graph: k, the nodes moving a point and each node's neighbours", {1, 8});

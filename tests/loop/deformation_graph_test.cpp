@@ -226,6 +226,42 @@ TEST(DeformationGraph, RegularisationKeepsTheGraphSmooth) {
   }
 }
 
+TEST(DeformationGraph, ASolveSplitIntoPartsIsTheWholeSolve) {
+  // The pulled chain's constraints, solved in one call of 4 iterations and
+  // in two of 2, the second continuing at the first's trust-region radius.
+  std::vector<Eigen::Vector3d> p;
+  std::vector<std::int32_t> t;
+  line(60, p, t);
+  DeformationGraph whole, split;
+  whole.build(p, t);
+  split.build(p, t);
+  std::vector<DeformationConstraint> cons;
+  for (int i = 0; i < 60; ++i) {
+    DeformationConstraint c;
+    c.source = p[static_cast<std::size_t>(i)];
+    c.target = i < 20 ? c.source : c.source + Eigen::Vector3d(0.0, 0.002 * (i - 19), 0.001 * (i - 19));
+    c.binding = whole.bind(c.source, t[static_cast<std::size_t>(i)]);
+    cons.push_back(c);
+  }
+  const DeformationSolve w = whole.optimise(cons, 4);
+  const DeformationSolve a = split.optimise(cons, 2);
+  ASSERT_TRUE(w.solved);
+  ASSERT_TRUE(a.solved);
+  ASSERT_FALSE(a.converged);
+  EXPECT_EQ(a.iterations, 3);  // Ceres counts the start as iteration 0
+  EXPECT_GT(a.trust_region_radius, 0.0);
+  const DeformationSolve b = split.optimise(cons, 2, a.trust_region_radius);
+  ASSERT_TRUE(b.solved);
+  EXPECT_LT(b.mean_error_before, 0.1 * a.mean_error_before);  // it continued from the first part
+  EXPECT_NEAR(b.mean_error_after, w.mean_error_after, 1e-5);
+  for (std::size_t j = 0; j < whole.nodes().size(); ++j) {
+    const auto& nw = whole.nodes()[j];
+    const auto& ns = split.nodes()[j];
+    EXPECT_LT((whole.deform(nw.position, whole.bind(nw.position, nw.time)) -
+               split.deform(ns.position, split.bind(ns.position, ns.time))).norm(), 1e-4) << "node " << j;
+  }
+}
+
 TEST(DeformationGraph, UnconstrainedGraphStaysAtIdentity) {
   std::vector<Eigen::Vector3d> p;
   std::vector<std::int32_t> t;

@@ -210,13 +210,16 @@ struct RevisitAttempt {
 };
 
 TEST(LoopClosure, ALocalLoopMovesTheDriftedSurfacesOntoTheOldOnesAndMergesThem) {
-  // Deferred (the default: the deformation at the end of the next frame,
-  // here at the same pose), deferred with the second pass in three parts, and
-  // at once: the same outcome.
+  // Deferred (the deformation at the end of the next frame, here at the
+  // same pose), deferred with the second pass in three parts, at once, and
+  // deferred with the optimisation one iteration per frame: the same outcome.
   std::vector<Eigen::Vector3f> deferred_positions;
-  for (const int variant : {0, 1, 2}) {
-    const bool defer = variant < 2, parts = variant == 1;
-    SCOPED_TRACE(variant == 0 ? "deferred" : variant == 1 ? "deferred, second pass in parts" : "at once");
+  for (const int variant : {0, 1, 2, 3}) {
+    const bool defer = variant != 2, parts = variant == 1, split = variant == 3;
+    SCOPED_TRACE(variant == 0   ? "deferred"
+                 : variant == 1 ? "deferred, second pass in parts"
+                 : variant == 2 ? "at once"
+                                : "deferred, optimisation in parts");
     RevisitAttempt t;
     Revisit& r = t.r;
     const tracking::JointTracker& tracker = t.tracker;
@@ -225,6 +228,7 @@ TEST(LoopClosure, ALocalLoopMovesTheDriftedSurfacesOntoTheOldOnesAndMergesThem) 
     LoopClosureConfig config = RevisitAttempt::config();
     config.defer_apply = defer;
     if (parts) config.apply_chunk_slots = static_cast<int>(r.m.slots() / 3 + 1);
+    config.solve_iterations_per_frame = split ? 1 : 0;
     LoopCloser closer(config, t.renderer);
     // Poses of frame 0 (bound to the old surfaces) and of the last frame (bound to the drifted ones).
     std::vector<Pose> trajectory(Revisit::now, r.truth);
@@ -244,17 +248,26 @@ TEST(LoopClosure, ALocalLoopMovesTheDriftedSurfacesOntoTheOldOnesAndMergesThem) 
       EXPECT_EQ(r.m.size(), before);
       EXPECT_EQ(pose.matrix(), (r.drift * r.truth).matrix());
       EXPECT_FALSE(closer.attempt(r.m, tracker, tracker, in, pose, trajectory).has_value());
-      // The optimisation, at the end of the next frame: still nothing moves.
-      const std::vector<Eigen::Vector3f> positions_at_attempt = r.m.position;
-      EXPECT_FALSE(closer.applyPending(r.m, Revisit::now, nullptr, pose, trajectory).has_value());
-      EXPECT_TRUE(closer.pending());
-      EXPECT_EQ(r.m.position, positions_at_attempt);
-      EXPECT_EQ(pose.matrix(), (r.drift * r.truth).matrix());
-      // First pass: the active (drifted) copy and the poses move, the
-      // inactive copy waits for the second, and nothing merges yet.
+      // The optimisation, at the end of the next frame (split: of the next
+      // frames, until it has run its iterations or converged): nothing
+      // moves. Then the first pass: the active (drifted) copy and the poses
+      // move, the inactive copy waits for the second, and nothing merges yet.
       const std::vector<Eigen::Vector3f> positions_before = r.m.position;
-      EXPECT_FALSE(closer.applyPending(r.m, Revisit::now, nullptr, pose, trajectory).has_value());
-      EXPECT_TRUE(closer.pending());
+      int solve_calls = 0;
+      for (;;) {
+        EXPECT_FALSE(closer.applyPending(r.m, Revisit::now, nullptr, pose, trajectory).has_value());
+        EXPECT_TRUE(closer.pending());
+        if (r.m.position != positions_before) break;  // the first pass
+        EXPECT_EQ(pose.matrix(), (r.drift * r.truth).matrix());
+        ++solve_calls;
+        ASSERT_LT(solve_calls, 10);
+      }
+      if (split) {
+        EXPECT_GE(solve_calls, 2);
+        EXPECT_LE(solve_calls, config.graph.iterations);
+      } else {
+        EXPECT_EQ(solve_calls, 1);
+      }
       EXPECT_EQ(r.m.size(), before);
       EXPECT_LT((pose.translation() - r.truth.translation()).norm(), 0.003);
       double drifted_moved = 0.0;
@@ -309,7 +322,8 @@ TEST(LoopClosure, ALocalLoopMovesTheDriftedSurfacesOntoTheOldOnesAndMergesThem) 
 TEST(LoopClosure, TheDeferredOptimisationCanStillRefuseAClosure) {
   // The registration passes; the graph cannot meet its constraints within
   // the (here impossible) bound, so the closure is refused at the end of the
-  // next frame and nothing moves.
+  // frame where the optimisation ends (the next one, or with the default
+  // solve_iterations_per_frame a later one) and nothing moves.
   RevisitAttempt t;
   Revisit& r = t.r;
   Pose& pose = t.pose;
@@ -321,8 +335,17 @@ TEST(LoopClosure, TheDeferredOptimisationCanStillRefuseAClosure) {
   ASSERT_TRUE(a.has_value());
   ASSERT_TRUE(a->accepted) << a->reason;  // the registration passed
   const std::vector<Eigen::Vector3f> positions = r.m.position;
-  const auto x = closer.applyPending(r.m, Revisit::now, nullptr, pose, trajectory);
+  std::optional<LoopApplied> x;
+  int calls = 0;
+  while (!x && calls < 10) {
+    x = closer.applyPending(r.m, Revisit::now, nullptr, pose, trajectory);
+    ++calls;
+    if (!x) {
+      EXPECT_EQ(r.m.position, positions);
+    }
+  }
   ASSERT_TRUE(x.has_value());
+  EXPECT_LE(calls, (config.graph.iterations + config.solve_iterations_per_frame - 1) / config.solve_iterations_per_frame);
   EXPECT_TRUE(x->solve_deferred);
   EXPECT_NE(x->rejected.find("apart after optimisation"), std::string::npos) << x->rejected;
   EXPECT_EQ(x->applied_at, -1);

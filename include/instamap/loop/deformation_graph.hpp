@@ -61,8 +61,10 @@ struct DeformationConstraint {
 struct DeformationSolve {
   double mean_error_before = 0.0, mean_error_after = 0.0;  ///< mean |phi(source) - target| (metres)
   double max_error_after = 0.0;
-  int iterations = 0;
+  int iterations = 0;   ///< Levenberg-Marquardt iterations run
   bool solved = false;  ///< Ceres reported a usable solution
+  bool converged = false;  ///< Ceres stopped on a tolerance before the iteration limit
+  double trust_region_radius = 0.0;  ///< Levenberg-Marquardt's radius at the end (to continue the solve)
   double cost_before = 0.0, cost_after = 0.0;  ///< E at the start and the end
 };
 
@@ -101,8 +103,14 @@ public:
   /// chooses (temporal_candidates of them; a table per time stamp).
   std::pair<int, int> window(std::int32_t time) const;
 
-  /// Optimises the nodes for the constraints (ElasticFusion Eq. 17).
-  DeformationSolve optimise(const std::vector<DeformationConstraint>& constraints);
+  /// Optimises the nodes for the constraints (ElasticFusion Eq. 17), from
+  /// the nodes' current deformation: `iterations` Levenberg-Marquardt
+  /// iterations (0: the config's), starting at trust-region radius
+  /// `initial_radius` (0: Ceres' default). A solve split into parts, each
+  /// continuing at the last one's trust_region_radius, is the whole one up to
+  /// Ceres' per-call set-up (its Jacobi scaling is computed anew).
+  DeformationSolve optimise(const std::vector<DeformationConstraint>& constraints, int iterations = 0,
+                            double initial_radius = 0.0);
 
   /// phi(p) for a point bound by `b`.
   Eigen::Vector3d deform(const Eigen::Vector3d& p, const NodeBinding& b) const;

@@ -73,6 +73,10 @@ struct LoopClosureConfig {
   /// per frame, continuing at the end of the following frames; the merging
   /// comes with its last part (0: the whole second pass in one frame), [0, 1e9]
   int apply_chunk_slots = 1000000;
+  /// With defer_apply: Levenberg-Marquardt iterations of the graph's
+  /// optimisation per frame (of graph.iterations), continuing at the end of
+  /// the following frames (0: the whole optimisation in one frame), [0, 1000]
+  int solve_iterations_per_frame = 2;
   DeformationGraphConfig graph;
 };
 
@@ -181,6 +185,8 @@ private:
     int frame = 0;           // the attempt's
     int stage = 0;           // -1: to optimise, 0: nothing applied yet, 1: the first pass done
     std::vector<DeformationConstraint> constraints;  // stage -1
+    int solve_iterations = 0;       // stage -1: optimisation iterations done
+    double trust_radius = 0.0;      // ... and where the next part continues
     bool solve_deferred = false;
     double error_before = 0.0, error_after = 0.0, solve_ms = 0.0;
     std::size_t next_slot = 0;  // the second pass: slots below this are done
