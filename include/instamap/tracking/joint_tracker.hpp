@@ -23,7 +23,7 @@ struct TrackerConfig {
   double min_inlier_fraction = 0.03; ///< of level-0 pixels, else the frame is lost
   double max_translation = 0.25;     ///< metres per frame, else lost
   double max_rotation_deg = 20.0;    ///< degrees per frame, else lost
-  double convergence = 1e-4;         ///< |xi| below which a level stops early (0.1 mm / 0.006 deg)
+  double convergence = 5e-4;         ///< |xi| below which a level stops early (0.5 mm / 0.03 deg)
   bool simd = true;                  ///< Gauss-Newton rows in SIMD float lanes summed in double (false: the double reference)
   /// Free-space check of the result (free_space.hpp) at pyramid level 1: a
   /// live point counts as behind the model when farther than this fraction
