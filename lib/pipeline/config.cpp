@@ -85,6 +85,10 @@ void visitAll(Visitor& v, MapperConfig& c) {
   v.field("max_translation", t.max_translation, "metres per frame; larger steps mark the frame lost", {0, 100, true});
   v.field("max_rotation_deg", t.max_rotation_deg, "degrees per frame; larger steps mark the frame lost", {0, 180, true});
   v.field("convergence", t.convergence, "a level stops when |xi| falls below this", {0, 1});
+  v.field("stall_ratio", t.stall_ratio,
+          "a level also stops when |xi| is below stall_below and at least this times the level's previous one (the "
+          "updates level off; 0: never)", {0, 1});
+  v.field("stall_below", t.stall_below, "see stall_ratio", {0, 1});
   v.field("simd", t.simd, "SIMD Gauss-Newton rows in float lanes, summed in double (false: the double reference)");
   v.field("behind_margin", t.behind_margin,
           "free-space check of the result: a live point lies behind the model when farther than the model's depth by this "

@@ -2,6 +2,7 @@
 
 #include <Eigen/Cholesky>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
@@ -149,6 +150,11 @@ GaussNewtonInputs gaussNewtonInputs(const TrackerConfig& config, const preproces
 
 }  // namespace detail
 
+bool levelStops(double step, double last_step, const TrackerConfig& config) {
+  if (step < config.convergence) return true;
+  return config.stall_ratio > 0.0 && step < config.stall_below && step >= config.stall_ratio * last_step;
+}
+
 void JointTracker::buildSystem(const preprocess::Level& live, const map::ModelLevel& model, const Pose& model_pose,
                                const Pose& T, double w_rgb, double rgb_sigma, Eigen::Matrix<double, 6, 6>& A,
                                Eigen::Matrix<double, 6, 1>& b, std::size_t& icp_n, std::size_t& rgb_n, double& icp_sq,
@@ -187,6 +193,7 @@ TrackResult JointTracker::track(const preprocess::FramePyramid& live, const map:
   double icp_sq = 0, rgb_sq = 0;
   for (int l = preprocess::kLevels - 1; l >= 0; --l) {
     const auto L = static_cast<std::size_t>(l);
+    double last_step = std::numeric_limits<double>::infinity();
     for (int it = 0; it < config_.iterations[L]; ++it) {
       Eigen::Matrix<double, 6, 6> A;
       Eigen::Matrix<double, 6, 1> b;
@@ -211,7 +218,9 @@ TrackResult JointTracker::track(const preprocess::FramePyramid& live, const map:
         return res;
       }
       T = orthonormalized(expSE3(xi) * T);  // Eq. (6): left update
-      if (xi.norm() < config_.convergence) break;
+      const double step = xi.norm();
+      if (levelStops(step, last_step, config_)) break;
+      last_step = step;
     }
   }
   res.icp_inliers = icp_n;

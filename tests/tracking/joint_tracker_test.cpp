@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <limits>
 
 #include <Eigen/Eigenvalues>
 
@@ -77,6 +78,46 @@ TEST_P(JointTrackerConverges, RecoversTheTruePose) {
 }
 
 INSTANTIATE_TEST_SUITE_P(IcpAndJoint, JointTrackerConverges, ::testing::Values(0.0, 0.01));
+
+TEST(JointTracker, ALevelStopsWhenConvergedOrLevelledOff) {
+  tracking::TrackerConfig c;
+  c.convergence = 1e-4;
+  c.stall_ratio = 0.9;
+  c.stall_below = 5e-4;
+  const double first = std::numeric_limits<double>::infinity();
+  EXPECT_TRUE(tracking::levelStops(0.9e-4, first, c));  // converged
+  EXPECT_FALSE(tracking::levelStops(2e-4, first, c));   // a level's first update is never a stall
+  EXPECT_FALSE(tracking::levelStops(2e-4, 3e-4, c));    // still shrinking (0.67x)
+  EXPECT_TRUE(tracking::levelStops(2e-4, 2.1e-4, c));   // 0.95x: levelled off
+  EXPECT_TRUE(tracking::levelStops(2.5e-4, 2e-4, c));   // grew
+  EXPECT_FALSE(tracking::levelStops(6e-4, 6e-4, c));    // levelled off, but far from converged
+  c.stall_ratio = 0.0;                                   // the rule off: convergence only
+  EXPECT_FALSE(tracking::levelStops(2.5e-4, 2e-4, c));
+  EXPECT_FALSE(tracking::levelStops(2e-4, first, c));
+  EXPECT_TRUE(tracking::levelStops(0.5e-4, 2e-4, c));
+}
+
+TEST(JointTracker, TheStallRuleKeepsThePose) {
+  // On noiseless frames the updates shrink until they converge: the rule
+  // changes nothing here (on 7-Scenes it ends a finest level after 4.3
+  // instead of 5.5 iterations on average).
+  Scenario s(3.0);
+  const auto model = s.renderer.render(s.surfels, s.last, map::SurfelFilter::StableActive, 24, true);
+  tracking::TrackerConfig off;
+  off.stall_ratio = 0.0;
+  const tracking::TrackerConfig on;
+  ASSERT_GT(on.stall_ratio, 0.0);
+  for (const double w_rgb : {0.0, 0.01}) {
+    SCOPED_TRACE(w_rgb);
+    const auto a = tracking::JointTracker(off).track(s.frame, model, s.last, w_rgb);
+    const auto b = tracking::JointTracker(on).track(s.frame, model, s.last, w_rgb);
+    ASSERT_FALSE(a.lost) << a.reason;
+    ASSERT_FALSE(b.lost) << b.reason;
+    EXPECT_LE(b.iterations, a.iterations);
+    EXPECT_LT(translationError(a.pose, b.pose), 5e-4);
+    EXPECT_LT(rotationAngle(a.pose.inverse() * b.pose), 0.02 * M_PI / 180);
+  }
+}
 
 /// The free-space check of the result (free_space.hpp) on a rendered map:
 /// at the true pose few live points lie behind the model; with the camera

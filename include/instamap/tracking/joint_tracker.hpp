@@ -23,13 +23,25 @@ struct TrackerConfig {
   double min_inlier_fraction = 0.03; ///< of level-0 pixels, else the frame is lost
   double max_translation = 0.25;     ///< metres per frame, else lost
   double max_rotation_deg = 20.0;    ///< degrees per frame, else lost
-  double convergence = 5e-4;         ///< |xi| below which a level stops early (0.5 mm / 0.03 deg)
+  double convergence = 1e-4;         ///< |xi| below which a level stops early (0.1 mm / 0.006 deg)
+  /// A level also stops when its update no longer shrinks: |xi| below
+  /// stall_below and at least stall_ratio times the level's previous one.
+  /// The photometric scale and weights are re-estimated every iteration, so
+  /// the finest level's updates level off near 1.2e-4 instead of falling
+  /// below `convergence` (0: no such stop), [0, 1]
+  double stall_ratio = 0.9;
+  double stall_below = 5e-4;          ///< see stall_ratio, [0, 1]
   bool simd = true;                  ///< Gauss-Newton rows in SIMD float lanes summed in double (false: the double reference)
   /// Free-space check of the result (free_space.hpp) at pyramid level 1: a
   /// live point counts as behind the model when farther than this fraction
   /// of the model's depth, [0, 1].
   double behind_margin = 0.05;
 };
+
+/// Whether a Gauss-Newton level stops after an update of norm `step` (the
+/// level's previous update `last_step`, infinity after its first): below
+/// `convergence`, or levelled off (stall_ratio, stall_below).
+bool levelStops(double step, double last_step, const TrackerConfig& config);
 
 struct TrackResult {
   Pose pose = Pose::Identity();
