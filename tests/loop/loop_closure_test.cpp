@@ -209,6 +209,22 @@ struct RevisitAttempt {
   }
 };
 
+/// Calls applyPending (at most 10 times) until the pending closure reports
+/// its outcome; `between` runs after each call that returned nothing.
+/// `calls` receives how many calls it took.
+template <class Between>
+std::optional<LoopApplied> applyUntilReported(LoopCloser& closer, map::SurfelMap& m, Pose& pose,
+                                              std::vector<Pose>& trajectory, int& calls, Between between) {
+  std::optional<LoopApplied> x;
+  calls = 0;
+  while (!x && calls < 10) {
+    x = closer.applyPending(m, Revisit::now, nullptr, pose, trajectory);
+    ++calls;
+    if (!x) between();
+  }
+  return x;
+}
+
 TEST(LoopClosure, ALocalLoopMovesTheDriftedSurfacesOntoTheOldOnesAndMergesThem) {
   // Deferred (the deformation at the end of the next frame, here at the
   // same pose), deferred with the second pass in three parts, at once, and
@@ -274,15 +290,10 @@ TEST(LoopClosure, ALocalLoopMovesTheDriftedSurfacesOntoTheOldOnesAndMergesThem) 
       for (std::size_t i = r.per_copy; i < r.m.slots(); ++i) drifted_moved += (r.m.position[i] - positions_before[i]).norm();
       EXPECT_GT(drifted_moved / static_cast<double>(r.m.slots() - r.per_copy), 0.01);
       for (std::size_t i = 0; i < r.per_copy; ++i) ASSERT_EQ(r.m.position[i], positions_before[i]) << i;  // inactive: not yet
-      std::optional<LoopApplied> x;
       int calls = 0;
-      while (!x && calls < 10) {
-        x = closer.applyPending(r.m, Revisit::now, nullptr, pose, trajectory);
-        ++calls;
-        if (!x) {
-          EXPECT_EQ(r.m.size(), before);  // nothing merges before the last part
-        }
-      }
+      const std::optional<LoopApplied> x = applyUntilReported(closer, r.m, pose, trajectory, calls, [&] {
+        EXPECT_EQ(r.m.size(), before);  // nothing merges before the last part
+      });
       ASSERT_TRUE(x.has_value());
       EXPECT_EQ(calls, parts ? 3 : 1);
       EXPECT_TRUE(x->solve_deferred);
@@ -335,15 +346,9 @@ TEST(LoopClosure, TheDeferredOptimisationCanStillRefuseAClosure) {
   ASSERT_TRUE(a.has_value());
   ASSERT_TRUE(a->accepted) << a->reason;  // the registration passed
   const std::vector<Eigen::Vector3f> positions = r.m.position;
-  std::optional<LoopApplied> x;
   int calls = 0;
-  while (!x && calls < 10) {
-    x = closer.applyPending(r.m, Revisit::now, nullptr, pose, trajectory);
-    ++calls;
-    if (!x) {
-      EXPECT_EQ(r.m.position, positions);
-    }
-  }
+  const std::optional<LoopApplied> x =
+      applyUntilReported(closer, r.m, pose, trajectory, calls, [&] { EXPECT_EQ(r.m.position, positions); });
   ASSERT_TRUE(x.has_value());
   EXPECT_LE(calls, (config.graph.iterations + config.solve_iterations_per_frame - 1) / config.solve_iterations_per_frame);
   EXPECT_TRUE(x->solve_deferred);
