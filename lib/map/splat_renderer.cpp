@@ -1,6 +1,7 @@
 #include "instamap/map/splat_renderer.hpp"
 
 #include "instamap/util/simd.hpp"
+#include "../util/row_chunks.hpp"
 #include "point_projection_kernel.hpp"
 #include "splat_kernel.hpp"
 
@@ -147,7 +148,7 @@ void drawPoints(const SurfelMap& map, const detail::PointProjection& P, const st
   // Eigen::Vector3f is three packed floats: the arrays are xyz per surfel.
   const auto* position = reinterpret_cast<const float*>(map.position.data());
   const auto* normal = reinterpret_cast<const float*>(map.normal.data());
-#pragma omp for schedule(static) nowait
+#pragma omp for schedule(dynamic, 8) nowait
   for (long b = 0; b < (n + kBlock - 1) / kBlock; ++b) {
     std::uint32_t index[kBlock];
     std::uint8_t mask[kBlock];
@@ -305,7 +306,7 @@ RenderedModel SplatRenderer::renderPoints(const SurfelMap& map, const Pose& T_wc
   out.confidence.create(H, W, CV_32F);
   out.levels[0].depth.create(H, W, CV_32F);
   out.levels[0].normal.create(H, W, CV_32FC3);
-#pragma omp parallel for
+#pragma omp parallel for schedule(static, util::kRowChunk)
   for (int y = 0; y < H; ++y) {
     for (int x = 0; x < W; ++x) {
       if (const std::int64_t j = surfelAhead(zb, y, x, W); j >= 0) {
@@ -357,7 +358,7 @@ std::array<cv::Mat, 2> SplatRenderer::renderPointIndices(const SurfelMap& map, c
         });
   });
   std::array<cv::Mat, 2> out{cv::Mat(H, W, CV_32S), cv::Mat(H, W, CV_32S)};
-#pragma omp parallel for
+#pragma omp parallel for schedule(static, util::kRowChunk)
   for (int y = 0; y < H; ++y) {
     for (int x = 0; x < W; ++x) {
       const auto at = static_cast<std::size_t>(y * W + x);
@@ -441,7 +442,7 @@ RenderedModel SplatRenderer::render(const SurfelMap& map, const Pose& T_wc, Surf
   L0.normal.create(H, W, CV_32FC3);
   L0.intensity.create(H, W, CV_32F);
   L0.depth.create(H, W, CV_32F);
-#pragma omp parallel for
+#pragma omp parallel for schedule(static, util::kRowChunk)
   for (int y = 0; y < H; ++y) {
     for (int x = 0; x < W; ++x) {
       if (const std::int64_t j = surfelAhead(zb, y, x, W); j >= 0) {

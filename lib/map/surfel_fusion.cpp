@@ -2,6 +2,7 @@
 
 #include "fusion_association_kernel.hpp"
 #include "instamap/util/simd.hpp"
+#include "../util/row_chunks.hpp"
 
 #include <atomic>
 #include <cmath>
@@ -116,7 +117,7 @@ void matchRows(const AssociationPlanes& planes, bool simd, const Use& use) {
   {
     detail::MatchRow row;
     row.resize(W);
-#pragma omp for schedule(static)
+#pragma omp for schedule(static, util::kRowChunk)
     for (int v = 0; v < H; ++v) {
       const int n = vectorised && v >= 1 && v < H - 1 ? detail::associateRowSimd(planes, v, row) : 0;
       for (int u = 0; u < W; ++u) {
@@ -275,7 +276,7 @@ FusionStats SurfelFusion::fuse(SurfelMap& map, const preprocess::FramePyramid& f
     __builtin_prefetch(&map.observations[k], 1);
     map.prefetchCell(k);
   };
-#pragma omp parallel for schedule(static) reduction(+ : updated)
+#pragma omp parallel for schedule(static, util::kRowChunk) reduction(+ : updated)
   for (int v = 0; v < H; ++v) {
     for (int u = 0; u < W; ++u) {
       const std::size_t pix = static_cast<std::size_t>(v * W + u);
@@ -317,7 +318,7 @@ FusionStats SurfelFusion::fuse(SurfelMap& map, const preprocess::FramePyramid& f
   // Pass 3: unmatched valid pixels become new unstable surfels, measured
   // row by row in parallel, then added in pixel order.
   new_surfels_.resize(static_cast<std::size_t>(H));
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static, util::kRowChunk)
   for (int v = 0; v < H; ++v) {
     std::vector<Surfel>& row = new_surfels_[static_cast<std::size_t>(v)];
     row.clear();

@@ -9,6 +9,7 @@
 #include "instamap/core/se3.hpp"
 #include "instamap/tracking/residuals.hpp"
 #include "instamap/util/simd.hpp"
+#include "../util/row_chunks.hpp"
 #include "gauss_newton_kernel.hpp"
 
 namespace instamap::tracking {
@@ -165,7 +166,7 @@ void JointTracker::buildSystem(const preprocess::Level& live, const map::ModelLe
   const bool vectorised = config_.simd && simd::enabled();
   double acc[kAcc] = {0};
 
-#pragma omp parallel for reduction(+ : acc[:kAcc]) schedule(static)
+#pragma omp parallel for reduction(+ : acc[:kAcc]) schedule(static, util::kRowChunk)
   for (int v = 0; v < H; ++v) {
     const int done = vectorised ? detail::accumulateRowSimd(in, v, acc) : 0;
     for (int u = done; u < W; ++u) detail::accumulatePixel(in, u, v, acc);
