@@ -1,5 +1,6 @@
 #include "instamap/preprocess/frame_preprocessor.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <vector>
@@ -7,6 +8,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "instamap/util/simd.hpp"
+#include "../util/row_chunks.hpp"
 #include "bilateral_kernel.hpp"
 #include "pyramid_kernel.hpp"
 
@@ -188,19 +190,30 @@ cv::Mat normalMap(const cv::Mat& vertex, bool simd) {
 }
 
 void gradients(const cv::Mat& I, cv::Mat& gx, cv::Mat& gy) {
-  gx = cv::Mat::zeros(I.size(), CV_32F);
-  gy = cv::Mat::zeros(I.size(), CV_32F);
-#pragma omp parallel for
-  for (int v = 1; v < I.rows - 1; ++v) {
+  // Zero on the border, central differences inside; each row written once,
+  // in parallel (no serial clearing pass first). New buffers, as before:
+  // the caller's old ones may be shared.
+  gx = cv::Mat(I.size(), CV_32F);
+  gy = cv::Mat(I.size(), CV_32F);
+  const int H = I.rows, W = I.cols;
+#pragma omp parallel for schedule(static, util::kRowChunk)
+  for (int v = 0; v < H; ++v) {
+    float* ox = gx.ptr<float>(v);
+    float* oy = gy.ptr<float>(v);
+    if (v == 0 || v == H - 1) {
+      std::fill_n(ox, W, 0.0f);
+      std::fill_n(oy, W, 0.0f);
+      continue;
+    }
     const float* r = I.ptr<float>(v);
     const float* up = I.ptr<float>(v - 1);
     const float* dn = I.ptr<float>(v + 1);
-    float* ox = gx.ptr<float>(v);
-    float* oy = gy.ptr<float>(v);
-    for (int u = 1; u < I.cols - 1; ++u) {
+    ox[0] = oy[0] = 0.0f;
+    for (int u = 1; u < W - 1; ++u) {
       ox[u] = 0.5f * (r[u + 1] - r[u - 1]);
       oy[u] = 0.5f * (dn[u] - up[u]);
     }
+    if (W > 1) ox[W - 1] = oy[W - 1] = 0.0f;
   }
 }
 
