@@ -36,7 +36,15 @@ CellKey cellOf(const Eigen::Vector3f& p, float cell_size) {
 
 SurfelMap::SurfelMap(const MapConfig& config)
     : config_(config), stable_(static_cast<float>(config.stable_confidence)),
-      object_p_(static_cast<float>(config.object_probability)) {}
+      object_p_(static_cast<float>(config.object_probability)) {
+  if (config_.preallocate) reserveSlots(config_.capacity);
+}
+
+void SurfelMap::reserveSlots(std::size_t n) {
+  const auto each = [n](auto&... v) { (v.reserve(n), ...); };
+  each(position, normal, colour, confidence, radius, p_object, init_time, last_update, instance, observations,
+       refine_count, refine_frames, label_votes, alive, cell_, slot_in_cell_);
+}
 
 std::int64_t SurfelMap::add(const Surfel& s) {
   if (alive_count_ >= config_.capacity) {
@@ -354,6 +362,9 @@ void SurfelMap::reorder(std::vector<std::int64_t>* mapping) {
   // takes the array's old storage for the next one: the pages are reused
   // instead of faulted in anew at every reorder.
   const auto gather = [&](auto& v, auto& scratch) {
+    // As much room as the array had: a reorder never shrinks it, so the
+    // next surfels do not make it grow (copied, in one frame) again.
+    if (scratch.capacity() < v.capacity()) scratch.reserve(v.capacity());
     reserve(scratch, n);
     scratch.resize(n);
 #pragma omp parallel for schedule(static)

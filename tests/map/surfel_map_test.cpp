@@ -40,6 +40,31 @@ TEST(SurfelMap, CapacityIsReportedNotACrash) {
   EXPECT_EQ(m.droppedForCapacity(), 1u);
 }
 
+TEST(SurfelMap, PreallocatedArraysNeverMoveToGrowNorShrinkInAReorder) {
+  MapConfig c;
+  c.capacity = 5000;
+  c.reorder_interval = 0;
+  SurfelMap m(c);
+  const Eigen::Vector3f* position = m.position.data();
+  const float* confidence = m.confidence.data();
+  for (int k = 0; k < 3000; ++k) m.add(at(0.01f * static_cast<float>(k % 97), 0.02f * static_cast<float>(k / 97), 1.0f));
+  EXPECT_EQ(m.position.data(), position);  // grown in place, not copied
+  EXPECT_EQ(m.confidence.data(), confidence);
+  for (std::size_t i = 0; i < m.slots(); i += 3) m.remove(i);
+  m.reorder();  // the arrays now live in the reorder's scratch storage
+  EXPECT_GE(m.position.capacity(), c.capacity);
+  EXPECT_GE(m.confidence.capacity(), c.capacity);
+  EXPECT_GE(m.observations.capacity(), c.capacity);
+  EXPECT_GE(m.alive.capacity(), c.capacity);
+  position = m.position.data();
+  while (m.size() < c.capacity) m.add(at(0.5f, 0.5f, 1.0f));
+  EXPECT_EQ(m.position.data(), position);
+  // Without preallocation the arrays grow as needed (and may move).
+  c.preallocate = false;
+  const SurfelMap small(c);
+  EXPECT_LT(small.position.capacity(), c.capacity);
+}
+
 TEST(SurfelMap, SpatialIndexFollowsMovesAndRemovals) {
   SurfelMap m;  // 0.4 m cells
   const auto a = static_cast<std::size_t>(m.add(at(0.1f, 0.1f, 0.1f)));

@@ -24,6 +24,12 @@ struct MapConfig {
   /// A reorder at 1.5 M surfels takes some 40 ms; the surfels' spatial order
   /// makes the scattered reads of rendering and fusion cheaper in every frame.
   int reorder_interval = 100;
+  /// Reserve the surfel arrays for `capacity` surfels at construction, so that
+  /// the map never copies them to grow in the middle of a run (at 1-1.5 M
+  /// surfels a growth step of all the arrays took 20-70 ms in one frame). It
+  /// reserves address space (about 110 bytes per surfel with the reorder's
+  /// scratch); memory is used only as surfels are added.
+  bool preallocate = true;
 };
 
 /// refine_frames value of a surfel that boundary refinement assigned to its instance.
@@ -150,6 +156,8 @@ public:
 
 private:
   void unlinkFromCell(std::size_t i);
+  /// Reserves room for n slots in every per-surfel array.
+  void reserveSlots(std::size_t n);
   MapConfig config_;
   float stable_;  // config_.stable_confidence, as the arrays' type
   float object_p_;  // config_.object_probability, as the arrays' type
