@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <new>
+#include <type_traits>
 
 namespace instamap::map {
 
@@ -37,7 +39,16 @@ CellKey cellOf(const Eigen::Vector3f& p, float cell_size) {
 SurfelMap::SurfelMap(const MapConfig& config)
     : config_(config), stable_(static_cast<float>(config.stable_confidence)),
       object_p_(static_cast<float>(config.object_probability)) {
-  if (config_.preallocate) reserveSlots(config_.capacity);
+  if (!config_.preallocate) return;
+  try {
+    reserveSlots(config_.capacity);
+  } catch (const std::bad_alloc&) {
+    // No address space for that capacity (a small 32-bit or strictly
+    // overcommitting system): the arrays grow as they are needed instead.
+    const auto release = [](auto&... v) { (std::decay_t<decltype(v)>().swap(v), ...); };
+    release(position, normal, colour, confidence, radius, p_object, init_time, last_update, instance, observations,
+            refine_count, refine_frames, label_votes, alive, cell_, slot_in_cell_);
+  }
 }
 
 void SurfelMap::reserveSlots(std::size_t n) {

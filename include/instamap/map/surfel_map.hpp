@@ -28,7 +28,8 @@ struct MapConfig {
   /// the map never copies them to grow in the middle of a run (at 1-1.5 M
   /// surfels a growth step of all the arrays took 20-70 ms in one frame). It
   /// reserves address space (about 110 bytes per surfel with the reorder's
-  /// scratch); memory is used only as surfels are added.
+  /// scratch); memory is used only as surfels are added. Where that much
+  /// address space cannot be reserved, the arrays grow as needed instead.
   bool preallocate = true;
 };
 
