@@ -39,22 +39,21 @@ CellKey cellOf(const Eigen::Vector3f& p, float cell_size) {
 SurfelMap::SurfelMap(const MapConfig& config)
     : config_(config), stable_(static_cast<float>(config.stable_confidence)),
       object_p_(static_cast<float>(config.object_probability)) {
-  if (!config_.preallocate) return;
-  try {
-    reserveSlots(config_.capacity);
-  } catch (const std::bad_alloc&) {
-    // No address space for that capacity (a small 32-bit or strictly
-    // overcommitting system): the arrays grow as they are needed instead.
-    const auto release = [](auto&... v) { (std::decay_t<decltype(v)>().swap(v), ...); };
-    release(position, normal, colour, confidence, radius, p_object, init_time, last_update, instance, observations,
-            refine_count, refine_frames, label_votes, alive, cell_, slot_in_cell_);
-  }
+  if (config_.preallocate) reserveSlots(config_.capacity);
 }
 
 void SurfelMap::reserveSlots(std::size_t n) {
-  const auto each = [n](auto&... v) { (v.reserve(n), ...); };
-  each(position, normal, colour, confidence, radius, p_object, init_time, last_update, instance, observations,
-       refine_count, refine_frames, label_votes, alive, cell_, slot_in_cell_);
+  const auto arrays = [this](const auto& f) {
+    f(position, normal, colour, confidence, radius, p_object, init_time, last_update, instance, observations,
+      refine_count, refine_frames, label_votes, alive, cell_, slot_in_cell_);
+  };
+  try {
+    arrays([n](auto&... v) { (v.reserve(n), ...); });
+  } catch (const std::bad_alloc&) {
+    // No address space for that many (a small 32-bit or strictly
+    // overcommitting system): the arrays grow as they are needed instead.
+    arrays([](auto&... v) { (std::decay_t<decltype(v)>().swap(v), ...); });
+  }
 }
 
 std::int64_t SurfelMap::add(const Surfel& s) {
@@ -373,10 +372,10 @@ void SurfelMap::reorder(std::vector<std::int64_t>* mapping) {
   // takes the array's old storage for the next one: the pages are reused
   // instead of faulted in anew at every reorder.
   const auto gather = [&](auto& v, auto& scratch) {
-    // As much room as the array had: a reorder never shrinks it, so the
-    // next surfels do not make it grow (copied, in one frame) again.
+    // As much room as the array had (at least its n live slots): a reorder
+    // never shrinks it, so the next surfels do not make it grow (copied, in
+    // one frame) again.
     if (scratch.capacity() < v.capacity()) scratch.reserve(v.capacity());
-    reserve(scratch, n);
     scratch.resize(n);
 #pragma omp parallel for schedule(static)
     for (long k = 0; k < N; ++k) scratch[static_cast<std::size_t>(k)] = v[old_of_new[static_cast<std::size_t>(k)]];

@@ -157,7 +157,8 @@ public:
 
 private:
   void unlinkFromCell(std::size_t i);
-  /// Reserves room for n slots in every per-surfel array.
+  /// Reserves room for n slots in every per-surfel array (none where that
+  /// much cannot be reserved).
   void reserveSlots(std::size_t n);
   MapConfig config_;
   float stable_;  // config_.stable_confidence, as the arrays' type
