@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <iterator>
 #include <new>
 #include <type_traits>
 
@@ -254,6 +255,21 @@ std::uint64_t spreadBits3(std::uint64_t x) {
   return x;
 }
 
+/// Sorts distinct keys of `bits` bits: least significant digit first, 11 bits a pass.
+void radixSort(std::vector<std::uint64_t>& v, int bits, std::vector<std::uint64_t>& tmp) {
+  constexpr int kDigit = 11;
+  constexpr std::size_t kBuckets = std::size_t{1} << kDigit;
+  tmp.resize(v.size());
+  std::vector<std::size_t> count(kBuckets + 1);
+  for (int shift = 0; shift < bits; shift += kDigit) {
+    std::fill(count.begin(), count.end(), 0);
+    for (const std::uint64_t x : v) ++count[((x >> shift) & (kBuckets - 1)) + 1];
+    for (std::size_t b = 0; b < kBuckets; ++b) count[b + 1] += count[b];
+    for (const std::uint64_t x : v) tmp[count[(x >> shift) & (kBuckets - 1)]++] = x;
+    v.swap(tmp);
+  }
+}
+
 }  // namespace
 
 std::uint64_t mortonCode(std::uint32_t x, std::uint32_t y, std::uint32_t z) {
@@ -429,11 +445,152 @@ void SurfelMap::reorder(std::vector<std::int64_t>* mapping) {
   }
 }
 
+std::size_t SurfelMap::reorderRange(std::size_t first, std::size_t count, std::vector<std::int64_t>* mapping) {
+  const std::size_t n_slots = slots();
+  if (mapping) {
+    mapping->resize(n_slots);
+    for (std::size_t i = 0; i < n_slots; ++i) (*mapping)[i] = alive[i] ? static_cast<std::int64_t>(i) : -1;
+  }
+  if (first >= n_slots) return n_slots;
+  const std::size_t last = first + std::min(count, n_slots - first), n = last - first;
+  // The key of reorder(): the cell's Morton code, then the block's inside
+  // the cell, then the old slot.
+  struct Key {
+    std::uint64_t cell;
+    std::uint32_t block, slot;
+  };
+  std::vector<Key> keys;
+  keys.reserve(n);
+  ReorderScratch& sc = reorder_scratch_;
+  std::vector<std::uint32_t>& old_of_new = sc.old_of_new;
+  std::vector<std::uint32_t>& new_of_old = sc.new_of_old;
+  old_of_new.clear();
+  const float cs = static_cast<float>(config_.cell_size), scale = 8.0f / cs;
+  CellKey key = 0;
+  std::uint64_t code = 0;
+  Eigen::Vector3f origin = Eigen::Vector3f::Zero();
+  bool have_key = false;
+  for (std::size_t i = first; i < last; ++i) {
+    if (!alive[i]) continue;
+    if (!have_key || cell_[i] != key) {
+      key = cell_[i];
+      const Eigen::Vector3i c = cellCoords(key);
+      const auto u = [](int v) { return static_cast<std::uint32_t>(v + kBias); };
+      code = mortonCode(u(c.x()), u(c.y()), u(c.z()));
+      origin = c.cast<float>() * cs;
+      have_key = true;
+    }
+    const Eigen::Vector3f q = (position[i] - origin) * scale;
+    const auto g = [](float v) { return static_cast<std::uint32_t>(v > 0.0f ? std::min(v, 7.0f) : 0.0f); };
+    keys.push_back({code, static_cast<std::uint32_t>(mortonCode(g(q.x()), g(q.y()), g(q.z()))), static_cast<std::uint32_t>(i)});
+  }
+  // Sorted as one 64-bit word each: the cell's rank among the range's
+  // cells, the block, the slot's offset in the range.
+  std::vector<std::uint64_t> codes;
+  for (std::size_t k = 0; k < keys.size(); ++k) {
+    if (k == 0 || keys[k].cell != keys[k - 1].cell) codes.push_back(keys[k].cell);
+  }
+  std::sort(codes.begin(), codes.end());
+  codes.erase(std::unique(codes.begin(), codes.end()), codes.end());
+  const auto bitsFor = [](std::size_t values) {  // bits that hold 0 .. values - 1
+    int b = 0;
+    while (b < 64 && (std::size_t{1} << b) < values) ++b;
+    return b;
+  };
+  const int slot_bits = bitsFor(n), key_bits = bitsFor(codes.size()) + 9 + slot_bits;
+  std::vector<std::uint64_t> packed(keys.size());
+  if (key_bits <= 64) {
+    std::uint64_t rank = 0;
+    for (std::size_t k = 0; k < keys.size(); ++k) {
+      if (k == 0 || keys[k].cell != keys[k - 1].cell) {
+        rank = static_cast<std::uint64_t>(std::lower_bound(codes.begin(), codes.end(), keys[k].cell) - codes.begin());
+      }
+      packed[k] = (rank << 9 | keys[k].block) << slot_bits | (keys[k].slot - first);
+    }
+    radixSort(packed, key_bits, sc.key_sort);
+  } else {
+    // More cells and slots than a word has bits for (at no real range size): by the whole key.
+    std::sort(keys.begin(), keys.end(), [](const Key& x, const Key& y) {
+      return x.cell != y.cell ? x.cell < y.cell : x.block != y.block ? x.block < y.block : x.slot < y.slot;
+    });
+    for (std::size_t k = 0; k < keys.size(); ++k) packed[k] = keys[k].slot - first;
+  }
+  const std::uint64_t slot_mask = slot_bits >= 64 ? ~std::uint64_t{0} : (std::uint64_t{1} << slot_bits) - 1;
+  const std::size_t live = keys.size();
+  for (const std::uint64_t k : packed) old_of_new.push_back(static_cast<std::uint32_t>(first + (k & slot_mask)));
+  for (std::size_t i = first; i < last; ++i) {
+    if (!alive[i]) old_of_new.push_back(static_cast<std::uint32_t>(i));  // the dead slots at the end
+  }
+  new_of_old.resize(n);
+  for (std::size_t k = 0; k < n; ++k) new_of_old[old_of_new[k] - first] = static_cast<std::uint32_t>(first + k);
+  const auto permute = [&](auto& v, auto& scratch) {
+    scratch.resize(n);
+    for (std::size_t k = 0; k < n; ++k) scratch[k] = v[old_of_new[k]];
+    std::copy(scratch.begin(), scratch.end(), v.begin() + static_cast<std::ptrdiff_t>(first));
+  };
+  permute(position, sc.v3);
+  permute(normal, sc.v3);
+  permute(colour, sc.v3);
+  permute(confidence, sc.f);
+  permute(radius, sc.f);
+  permute(p_object, sc.f);
+  permute(init_time, sc.i32);
+  permute(last_update, sc.i32);
+  permute(instance, sc.i32);
+  permute(observations, sc.u16);
+  permute(refine_count, sc.u8);
+  permute(refine_frames, sc.u8);
+  permute(label_votes, sc.u8);
+  permute(alive, sc.u8);
+  permute(cell_, sc.key);
+  permute(slot_in_cell_, sc.u32);  // a surfel keeps its place in its cell's list
+  // Each cell's list names the surfels' new slots.
+  std::vector<std::uint32_t>* list = nullptr;
+  for (std::size_t s = first; s < first + live; ++s) {
+    if (!list || cell_[s] != key) {
+      key = cell_[s];
+      list = &cells_.find(key)->second;
+    }
+    (*list)[slot_in_cell_[s]] = static_cast<std::uint32_t>(s);
+  }
+  // The unstable queue follows its surfels; entries of dead slots go.
+  add_cache_.reset();
+  std::vector<std::vector<std::uint32_t>*> buckets;
+  for (auto& [frame, due] : unstable_due_) buckets.push_back(&due);
+  const auto n_buckets = static_cast<long>(buckets.size());
+#pragma omp parallel for schedule(dynamic, 1)
+  for (long b = 0; b < n_buckets; ++b) {
+    std::vector<std::uint32_t>& due = *buckets[static_cast<std::size_t>(b)];
+    std::size_t kept = 0;
+    for (const std::uint32_t i : due) {
+      if (i < first || i >= last) {
+        due[kept++] = i;
+      } else if (const std::uint32_t j = new_of_old[i - first]; j < first + live) {
+        due[kept++] = j;
+      }
+    }
+    due.resize(kept);
+  }
+  for (auto it = unstable_due_.begin(); it != unstable_due_.end();) it = it->second.empty() ? unstable_due_.erase(it) : std::next(it);
+  // The range's dead slots are its last ones now; the next adds take them in order.
+  free_.erase(std::remove_if(free_.begin(), free_.end(), [&](std::uint32_t i) { return i >= first && i < last; }),
+              free_.end());
+  for (std::size_t s = last; s-- > first + live;) free_.push_back(static_cast<std::uint32_t>(s));
+  if (mapping) {
+    for (std::size_t k = 0; k < n; ++k) {
+      const std::uint32_t o = old_of_new[k];
+      (*mapping)[o] = k < live ? static_cast<std::int64_t>(first + k) : -1;
+    }
+  }
+  return last;
+}
+
 std::size_t SurfelMap::reorderScratchBytes() const {
   const ReorderScratch& s = reorder_scratch_;
   return s.v3.capacity() * sizeof(Eigen::Vector3f) + s.f.capacity() * sizeof(float) +
          s.i32.capacity() * sizeof(std::int32_t) + s.u16.capacity() * sizeof(std::uint16_t) + s.u8.capacity() +
-         s.key.capacity() * sizeof(CellKey) + (s.old_of_new.capacity() + s.new_of_old.capacity()) * sizeof(std::uint32_t);
+         s.key.capacity() * sizeof(CellKey) +
+         (s.u32.capacity() + s.old_of_new.capacity() + s.new_of_old.capacity()) * sizeof(std::uint32_t);
 }
 
 std::size_t SurfelMap::removeStaleUnstable(int now) {

@@ -221,11 +221,21 @@ FrameResult Mapper::process(const cv::Mat& rgb, const cv::Mat& depth, std::optio
     }
   }
   const int reorder = config_.map.reorder_interval;
-  if (reorder > 0 && frame_ - reordered_at_ >= reorder && !loop_closer_.pending()) {
-    // Not while a closure is pending: its deformation passes hold slots.
-    map_.reorder();
-    reordered_at_ = frame_;
-    r.map_reordered = true;
+  // Not while a closure is pending: its deformation passes hold slots.
+  if (reorder > 0 && !loop_closer_.pending()) {
+    if (config_.map.reorder_incremental) {
+      // A share of the slots per frame, in turn: the whole map once per interval.
+      const std::size_t share = (map_.slots() + static_cast<std::size_t>(reorder) - 1) / static_cast<std::size_t>(reorder);
+      reorder_cursor_ = map_.reorderRange(reorder_cursor_, share);
+      if (reorder_cursor_ >= map_.slots()) {
+        reorder_cursor_ = 0;  // a pass over the map is complete
+        r.map_reordered = true;
+      }
+    } else if (frame_ - reordered_at_ >= reorder) {
+      map_.reorder();
+      reordered_at_ = frame_;
+      r.map_reordered = true;
+    }
   }
   const auto t5 = Clock::now();
   r.times.semantics = semantics_ms;

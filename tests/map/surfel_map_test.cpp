@@ -378,3 +378,104 @@ TEST(SurfelMap, AfterAReorderTheSpatialIndexAndTheUnstableQueueFollowTheSurfels)
   EXPECT_EQ(m.add(at(0.1f, 0.1f, 1.0f)), compact_slots);  // no free slot: appended
   EXPECT_GT(m.reorderScratchBytes(), 0u);
 }
+
+TEST(SurfelMap, ARangeOverTheWholeMapIsLaidOutAsReorderDoesWithTheDeadSlotsAtTheEnd) {
+  const SurfelMap before = scatteredMap(5);
+  SurfelMap whole = before, ranged = before;
+  whole.reorder();
+  std::vector<std::int64_t> new_of_old;
+  EXPECT_EQ(ranged.reorderRange(0, before.slots(), &new_of_old), before.slots());
+  ASSERT_EQ(ranged.slots(), before.slots());  // no slot is dropped
+  ASSERT_EQ(ranged.size(), whole.size());
+  for (std::size_t k = 0; k < ranged.slots(); ++k) {
+    if (k < whole.slots()) {
+      ASSERT_TRUE(ranged.alive[k]) << "slot " << k;
+      expectSameSurfel(ranged.get(k), whole.get(k));  // the same order as reorder()'s
+    } else {
+      EXPECT_FALSE(ranged.alive[k]) << "slot " << k;
+    }
+  }
+  for (std::size_t i = 0; i < before.slots(); ++i) {
+    if (!before.alive[i]) {
+      EXPECT_EQ(new_of_old[i], -1);
+    } else {
+      expectSameSurfel(ranged.get(static_cast<std::size_t>(new_of_old[i])), before.get(i));
+    }
+  }
+  // The next surfels take the dead slots in order, from the first one on.
+  const auto first_dead = static_cast<std::int64_t>(whole.slots());
+  EXPECT_EQ(ranged.add(at(0.1f, 0.1f, 1.0f)), first_dead);
+  EXPECT_EQ(ranged.add(at(0.1f, 0.1f, 1.0f)), first_dead + 1);
+}
+
+TEST(SurfelMap, ARangeIsLaidOutInSpatialOrderAndTheRestOfTheMapStaysAsItWas) {
+  const SurfelMap before = scatteredMap(9);
+  SurfelMap m = before;
+  const std::size_t first = 700, count = 1100, last = first + count;
+  ASSERT_LT(last, before.slots());
+  std::vector<std::int64_t> new_of_old;
+  EXPECT_EQ(m.reorderRange(first, count, &new_of_old), last);
+  ASSERT_EQ(m.slots(), before.slots());
+  std::size_t live = 0;
+  for (std::size_t i = 0; i < before.slots(); ++i) {
+    if (i < first || i >= last) {
+      EXPECT_EQ(new_of_old[i], before.alive[i] ? static_cast<std::int64_t>(i) : -1) << "slot " << i;
+      ASSERT_EQ(m.alive[i], before.alive[i]);
+      if (before.alive[i]) expectSameSurfel(m.get(i), before.get(i));
+      continue;
+    }
+    if (!before.alive[i]) {
+      EXPECT_EQ(new_of_old[i], -1);
+      continue;
+    }
+    ++live;
+    const auto j = static_cast<std::size_t>(new_of_old[i]);
+    ASSERT_GE(j, first);
+    ASSERT_LT(j, last);
+    expectSameSurfel(m.get(j), before.get(i));
+    EXPECT_FALSE(m.leftItsCell(j));
+  }
+  ASSERT_GT(live, 0u);
+  ASSERT_LT(live, count);  // the range had dead slots
+  // The range's live surfels come first, in the order of cells and blocks.
+  const float cs = static_cast<float>(m.config().cell_size);
+  auto code = [&](std::size_t i) {
+    const Eigen::Vector3i c = cellCoords(cellOf(m.position[i], cs));
+    const auto u = [](int v) { return static_cast<std::uint32_t>(v + (1 << 20)); };
+    const Eigen::Vector3f q = (m.position[i] - c.cast<float>() * cs) * (8.0f / cs);
+    const auto g = [](float v) { return static_cast<std::uint32_t>(std::clamp(v, 0.0f, 7.0f)); };
+    return std::make_pair(mortonCode(u(c.x()), u(c.y()), u(c.z())), mortonCode(g(q.x()), g(q.y()), g(q.z())));
+  };
+  for (std::size_t k = first; k < last; ++k) {
+    EXPECT_EQ(m.alive[k] != 0, k < first + live) << "slot " << k;
+    if (k > first && k < first + live) {
+      EXPECT_LE(code(k - 1), code(k)) << "slot " << k;
+    }
+  }
+  // The spatial index and the unstable queue follow the surfels.
+  for (const auto& [lo, hi] : std::vector<std::pair<Eigen::Vector3f, Eigen::Vector3f>>{
+           {{-1, -1, -1}, {2, 2, 3}}, {{0, 0, 0.5f}, {0.4f, 0.7f, 1.0f}}, {{-0.5f, 0.3f, 1.2f}, {0.1f, 0.9f, 1.9f}}}) {
+    EXPECT_EQ(inBox(m, lo, hi), inBox(before, lo, hi, &new_of_old));
+  }
+  SurfelMap ref = before;
+  const std::size_t removed_ref = ref.removeStaleUnstable(30), removed = m.removeStaleUnstable(30);
+  EXPECT_GT(removed, 0u);
+  EXPECT_EQ(removed, removed_ref);
+  for (std::size_t i = 0; i < ref.slots(); ++i) {
+    if (new_of_old[i] >= 0) {
+      EXPECT_EQ(m.alive[static_cast<std::size_t>(new_of_old[i])], ref.alive[i]) << "slot " << i;
+    }
+  }
+  // New surfels fill the range's dead slots first, in order.
+  SurfelMap fresh = before;
+  fresh.reorderRange(first, count);
+  for (std::size_t k = first + live; k < first + live + 5; ++k) {
+    EXPECT_EQ(fresh.add(at(0.2f, 0.2f, 1.0f)), static_cast<std::int64_t>(k));
+  }
+  // Ranges in turn over the whole map, then adds, removals and moves, keep it consistent.
+  SurfelMap turns = before;
+  for (std::size_t at_slot = 0; at_slot < turns.slots();) at_slot = turns.reorderRange(at_slot, 400);
+  EXPECT_EQ(turns.size(), before.size());
+  EXPECT_EQ(inBox(turns, {-1, -1, -1}, {2, 2, 3}).size(), before.size());
+  EXPECT_EQ(turns.reorderRange(turns.slots(), 10), turns.slots());  // past the end: nothing
+}

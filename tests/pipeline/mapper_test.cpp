@@ -38,9 +38,10 @@ TEST(Mapper, LayingTheMapOutInSpatialOrderKeepsTheAccuracy) {
   test::TempDir tmp;
   test::makeSmallSequence(tmp / "seq", 30, 160, 120);
   const auto seq = io::Sequence::open(tmp / "seq");
-  auto run = [&](int interval, int& reorders, bool& compact_after) {
+  auto run = [&](int interval, bool incremental, int& reorders, bool& compact_after) {
     pipeline::MapperConfig cfg;
     cfg.map.reorder_interval = interval;
+    cfg.map.reorder_incremental = incremental;
     pipeline::Mapper mapper(cfg, seq.camera(), 160, 120,
                             std::make_unique<tracking::ConstantRgbWeight>(cfg.pipeline.rgb_weight));
     std::vector<Pose> poses;
@@ -59,15 +60,21 @@ TEST(Mapper, LayingTheMapOutInSpatialOrderKeepsTheAccuracy) {
   };
   int reorders = 0;
   bool compact = false;
-  const auto [plain, plain_size] = run(0, reorders, compact);
+  const auto [plain, plain_size] = run(0, false, reorders, compact);
   EXPECT_EQ(reorders, 0);
-  const auto [ordered, ordered_size] = run(4, reorders, compact);
+  const auto [ordered, ordered_size] = run(4, false, reorders, compact);
   EXPECT_EQ(reorders, 7);  // frames 4, 8, ..., 28
   EXPECT_TRUE(compact);
+  // A quarter of the slots per frame: a pass over the map every 4-5 frames
+  // (the map grows while a pass goes on).
+  const auto [shares, shares_size] = run(4, true, reorders, compact);
+  EXPECT_GE(reorders, 5);
+  EXPECT_LE(reorders, 8);
   // The renders break ties between surfels at the same depth by slot, so the
   // poses differ a little (this scene's depth is quantised: ties are common);
   // the accuracy does not.
   ASSERT_EQ(plain.size(), ordered.size());
+  ASSERT_EQ(plain.size(), shares.size());
   const auto gt = io::readTrajectory(tmp / "seq" / "groundtruth.txt");
   auto ate = [&](const std::vector<Pose>& poses) {
     Trajectory est;
@@ -76,7 +83,9 @@ TEST(Mapper, LayingTheMapOutInSpatialOrderKeepsTheAccuracy) {
   };
   EXPECT_LT(ate(plain), 0.01);
   EXPECT_NEAR(ate(ordered), ate(plain), 0.0005);
+  EXPECT_NEAR(ate(shares), ate(plain), 0.0005);
   EXPECT_NEAR(static_cast<double>(ordered_size), static_cast<double>(plain_size), 0.005 * static_cast<double>(plain_size));
+  EXPECT_NEAR(static_cast<double>(shares_size), static_cast<double>(plain_size), 0.005 * static_cast<double>(plain_size));
 }
 
 TEST(Config, JsonRoundTripAndErrors) {

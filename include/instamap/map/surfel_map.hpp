@@ -20,10 +20,16 @@ struct MapConfig {
   int unstable_timeout = 20;         ///< frames an unstable surfel may go without update
   int active_window = 200;           ///< delta_t: older surfels are inactive (object surfels never)
   double object_probability = 0.5;   ///< a labelled surfel belongs to its instance when p_o >= this (or refined)
-  /// Frames between the pipeline's calls of reorder() (0: never), [0, 1e6].
-  /// A reorder at 1.5 M surfels takes some 40 ms; the surfels' spatial order
-  /// makes the scattered reads of rendering and fusion cheaper in every frame.
+  /// Frames in which the pipeline lays the whole map out in spatial order
+  /// once (0: never), [0, 1e6]. The surfels' spatial order makes the
+  /// scattered reads of rendering and fusion cheaper in every frame.
   int reorder_interval = 100;
+  /// How the pipeline lays the surfels out: a share of the slots per frame
+  /// (slots() / reorder_interval of them, in turn, by reorderRange(): about
+  /// 1.5 ms a frame at 1.5 M surfels); or (false) all of them at once every
+  /// reorder_interval frames by reorder(), one frame of 40-150 ms at 1.5 M
+  /// surfels, and spare arrays as large as the map.
+  bool reorder_incremental = true;
   /// Reserve the surfel arrays for `capacity` surfels at construction, so that
   /// the map never copies them to grow in the middle of a run (at 1-1.5 M
   /// surfels a growth step of all the arrays took 20-70 ms in one frame). It
@@ -142,6 +148,17 @@ public:
   /// (reorderScratchBytes()): fresh ones would be faulted in page by page.
   void reorder(std::vector<std::int64_t>* mapping = nullptr);
 
+  /// reorder() for the slots [first, first + count) only (clipped to
+  /// slots()): the live surfels among them sorted by the same key, then
+  /// laid out from `first` on; the range's dead slots after them, the first
+  /// that the next add()s take (so that the new surfels of a frame fill them
+  /// together). Other slots keep their surfels, and slots() stays. Sorting
+  /// the slots range by range in turn lays the map out a share at a time:
+  /// each range then holds one sorted run of the surfels of every region it
+  /// has. `mapping`, when given, receives each old slot's new one for the
+  /// whole map (-1 for a dead slot). Returns the end of the range.
+  std::size_t reorderRange(std::size_t first, std::size_t count, std::vector<std::int64_t>* mapping = nullptr);
+
   /// Removes unstable surfels that went `unstable_timeout` frames without an
   /// update. Amortised cost is the number of surfels added, not the map size.
   std::size_t removeStaleUnstable(int now);
@@ -211,7 +228,8 @@ private:
     std::vector<std::uint16_t> u16;
     std::vector<std::uint8_t> u8;
     std::vector<CellKey> key;
-    std::vector<std::uint32_t> old_of_new, new_of_old;
+    std::vector<std::uint32_t> u32, old_of_new, new_of_old;
+    std::vector<std::uint64_t> key_sort;
   } reorder_scratch_;
   static constexpr std::uint32_t kDeadSlot = ~std::uint32_t{0};
 };

@@ -141,6 +141,7 @@ private:
   loop::LoopCloser loop_closer_;
   std::vector<Pose> trajectory_;  // per frame, deformed with the map
   int reordered_at_ = 0;  // frame of the last SurfelMap::reorder()
+  std::size_t reorder_cursor_ = 0;  // first slot of the next SurfelMap::reorderRange()
   tracking::JointTracker reloc_tracker_;  // the tracker without its per-frame jump limits (the camera may be far from a guess)  // the recent tracked frames' ICP statistics
   int lost_since_ = -1;  // first lost frame while relocalising, -1 = tracking
   loop::TimeGapDetector time_gaps_;
