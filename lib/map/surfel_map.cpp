@@ -555,12 +555,8 @@ std::size_t SurfelMap::reorderRange(std::size_t first, std::size_t count, std::v
   }
   // The unstable queue follows its surfels; entries of dead slots go.
   add_cache_.reset();
-  std::vector<std::vector<std::uint32_t>*> buckets;
-  for (auto& [frame, due] : unstable_due_) buckets.push_back(&due);
-  const auto n_buckets = static_cast<long>(buckets.size());
-#pragma omp parallel for schedule(dynamic, 1)
-  for (long b = 0; b < n_buckets; ++b) {
-    std::vector<std::uint32_t>& due = *buckets[static_cast<std::size_t>(b)];
+  for (auto it = unstable_due_.begin(); it != unstable_due_.end();) {
+    std::vector<std::uint32_t>& due = it->second;
     std::size_t kept = 0;
     for (const std::uint32_t i : due) {
       if (i < first || i >= last) {
@@ -570,8 +566,8 @@ std::size_t SurfelMap::reorderRange(std::size_t first, std::size_t count, std::v
       }
     }
     due.resize(kept);
+    it = due.empty() ? unstable_due_.erase(it) : std::next(it);
   }
-  for (auto it = unstable_due_.begin(); it != unstable_due_.end();) it = it->second.empty() ? unstable_due_.erase(it) : std::next(it);
   // The range's dead slots are its last ones now; the next adds take them in order.
   free_.erase(std::remove_if(free_.begin(), free_.end(), [&](std::uint32_t i) { return i >= first && i < last; }),
               free_.end());

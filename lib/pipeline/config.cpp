@@ -63,7 +63,7 @@ void visitAll(Visitor& v, MapperConfig& c) {
   v.field("unstable_timeout", m.unstable_timeout, "frames an unstable surfel may go without an update", {1, 1e6});
   v.field("active_window", m.active_window, "delta_t: surfels not updated for this many frames are inactive (object surfels never)", {1, 1e9});
   v.field("reorder_interval", m.reorder_interval, "frames between layouts of the surfels in spatial order (cheaper scattered reads in rendering and fusion; slot indices change; 0: never)", {0, 1e6});
-  v.field("reorder_incremental", m.reorder_incremental, "lay the surfels out a share per frame (1/reorder_interval of the slots, in turn) instead of all of them every reorder_interval frames (one frame of 40-150 ms at 1.5 M surfels)");
+  v.field("reorder_incremental", m.reorder_incremental, "lay the surfels out a share per frame (1/reorder_interval of the slots, in turn; no 40-150 ms frame at 1.5 M surfels and no spare copy of the arrays, but scattered reads slower: 30 % slower frames at 1 thread on 7-Scenes) instead of all of them every reorder_interval frames");
   v.field("preallocate", m.preallocate, "reserve the surfel arrays for capacity surfels at the start (address space; memory is used as surfels are added), so that they are never copied to grow mid-run");
   v.field("object_probability", m.object_probability, "a labelled surfel belongs to its instance when its averaged p_o reaches this (or refinement assigned it)", {0, 1, true});
 

@@ -24,12 +24,15 @@ struct MapConfig {
   /// once (0: never), [0, 1e6]. The surfels' spatial order makes the
   /// scattered reads of rendering and fusion cheaper in every frame.
   int reorder_interval = 100;
-  /// How the pipeline lays the surfels out: a share of the slots per frame
-  /// (slots() / reorder_interval of them, in turn, by reorderRange(): about
-  /// 1.5 ms a frame at 1.5 M surfels); or (false) all of them at once every
-  /// reorder_interval frames by reorder(), one frame of 40-150 ms at 1.5 M
-  /// surfels, and spare arrays as large as the map.
-  bool reorder_incremental = true;
+  /// How the pipeline lays the surfels out: all of them at once every
+  /// reorder_interval frames by reorder() (false, the default: one frame of
+  /// 40-150 ms at 1.5 M surfels, and spare arrays as large as the map); or a
+  /// share of the slots per frame (slots() / reorder_interval of them, in
+  /// turn, by reorderRange(): about 1.5 ms a frame at 1.5 M surfels, no
+  /// spare arrays). The shares keep the surfels of one region in as many
+  /// runs as the ranges that hold them, not in one: on 7-Scenes at 1 thread
+  /// the frames were about 30 % slower (docs/benchmarks.md).
+  bool reorder_incremental = false;
   /// Reserve the surfel arrays for `capacity` surfels at construction, so that
   /// the map never copies them to grow in the middle of a run (at 1-1.5 M
   /// surfels a growth step of all the arrays took 20-70 ms in one frame). It
