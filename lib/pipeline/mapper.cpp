@@ -92,7 +92,8 @@ FrameResult Mapper::process(const cv::Mat& rgb, const cv::Mat& depth, std::optio
       motion_ = Pose::Identity();
     }
   }
-  if (frame_ > 0 && lost_since_ >= 0) {
+  const bool relocalising = frame_ > 0 && lost_since_ >= 0;
+  if (relocalising) {
     // Relocalisation: register the frame to the map from the poses its
     // nearest keyframes' features give, and from the last tracked pose.
     const auto l0 = Clock::now();
@@ -221,8 +222,10 @@ FrameResult Mapper::process(const cv::Mat& rgb, const cv::Mat& depth, std::optio
     }
   }
   const int reorder = config_.map.reorder_interval;
-  // Not while a closure is pending: its deformation passes hold slots.
-  if (reorder > 0 && !loop_closer_.pending()) {
+  // Not while a closure is pending: its deformation passes hold slots. Nor
+  // in a frame that relocalised (a feature search and a registration, up to
+  // about 150 ms): the layout waits a frame rather than add its own to it.
+  if (reorder > 0 && !loop_closer_.pending() && !relocalising) {
     if (config_.map.reorder_incremental) {
       // A share of the slots per frame, in turn: the whole map once per interval.
       const std::size_t share = (map_.slots() + static_cast<std::size_t>(reorder) - 1) / static_cast<std::size_t>(reorder);

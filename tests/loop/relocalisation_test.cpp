@@ -226,9 +226,11 @@ TEST(Acceptance, ComparesARegistrationWithTheRecentFrames) {
 /// results of the frames kept and their sequence indices.
 std::vector<std::pair<std::size_t, pipeline::FrameResult>> mapWithGap(const io::Sequence& seq, std::size_t gap_first,
                                                                      std::size_t gap, bool relocalise,
-                                                                     bool timestamps = true, bool scalar = false) {
+                                                                     bool timestamps = true, bool scalar = false,
+                                                                     int reorder_interval = -1) {
   pipeline::MapperConfig cfg;
   cfg.relocalisation.enabled = relocalise;
+  if (reorder_interval >= 0) cfg.map.reorder_interval = reorder_interval;
   cfg.preprocess.simd = cfg.tracker.simd = !scalar;  // false: the scalar (double) reference kernels
   pipeline::Mapper mapper(cfg, seq.camera(), 320, 240, std::make_unique<tracking::ConstantRgbWeight>(cfg.pipeline.rgb_weight));
   std::vector<std::pair<std::size_t, pipeline::FrameResult>> out;
@@ -313,6 +315,37 @@ TEST(Relocalisation, TrackingResumesAfter45MissingFrames) {
       EXPECT_EQ(r.time_gap, 0.0) << "frame " << i;
     }
   }
+  expectResumedAccurately(results, gt, gap_first + gap);
+}
+
+/// A relocalising frame (a feature search and a registration) does not lay
+/// the map out as well: the reorder due then waits for the next frame.
+TEST(Relocalisation, TheRelocalisingFrameLeavesTheReorderToTheNextFrame) {
+  test::TempDir tmp;
+  test::makeSmallSequence(tmp / "seq", 80, 320, 240);
+  const auto seq = io::Sequence::open(tmp / "seq");
+  const Trajectory gt = io::readTrajectory(tmp / "seq" / "groundtruth.txt");
+  const std::size_t gap_first = 25, gap = 45;
+  // The 26th frame mapped (index 25 of the mapper's frames) follows the gap;
+  // with an interval of 25 frames a reorder is due there.
+  const auto results = mapWithGap(seq, gap_first, gap, true, true, false, 25);
+  int reorders = 0;
+  bool relocalised = false, tracked_after = false;
+  for (const auto& [i, r] : results) {
+    reorders += r.map_reordered ? 1 : 0;
+    if (i < gap_first + gap || tracked_after) continue;
+    if (r.lost || r.relocalised_after >= 0) {
+      // Searching and registering (lost), or registered (relocalised): no reorder.
+      relocalised = relocalised || r.relocalised_after >= 0;
+      EXPECT_FALSE(r.map_reordered) << "frame " << i;
+    } else {
+      EXPECT_TRUE(relocalised);
+      EXPECT_TRUE(r.map_reordered) << "frame " << i;  // the first tracked frame after it
+      tracked_after = true;
+    }
+  }
+  EXPECT_TRUE(tracked_after);
+  EXPECT_EQ(reorders, 1);
   expectResumedAccurately(results, gt, gap_first + gap);
 }
 
