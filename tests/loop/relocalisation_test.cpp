@@ -298,15 +298,24 @@ TEST(TimeGaps, AFrameFarLaterThanTheUsualIntervalFollowsAGap) {
   for (double s : {0.0, 0.033, 0.066, 10.0}) EXPECT_FALSE(young.observe(s));
 }
 
+/// The small 80-frame sequence the gap tests map, with its ground truth,
+/// and the 45 frames from frame 25 on that they leave out.
+struct GapScene {
+  test::TempDir tmp;
+  io::Sequence seq;
+  Trajectory gt;
+  std::size_t gap_first = 25, gap = 45;
+  GapScene()
+      : seq((test::makeSmallSequence(tmp / "seq", 80, 320, 240), io::Sequence::open(tmp / "seq"))),
+        gt(io::readTrajectory(tmp / "seq" / "groundtruth.txt")) {}
+};
+
 /// The 45-frame gap mapped with the frames' timestamps (as `instamap run`
 /// does): the first frame after the gap is relocalised, not tracked from the
 /// constant-velocity guess.
 TEST(Relocalisation, TrackingResumesAfter45MissingFrames) {
-  test::TempDir tmp;
-  test::makeSmallSequence(tmp / "seq", 80, 320, 240);
-  const auto seq = io::Sequence::open(tmp / "seq");
-  const Trajectory gt = io::readTrajectory(tmp / "seq" / "groundtruth.txt");
-  const std::size_t gap_first = 25, gap = 45;
+  const GapScene scene;
+  const auto& [tmp, seq, gt, gap_first, gap] = scene;
   const auto results = mapWithGap(seq, gap_first, gap, true);
   for (const auto& [i, r] : results) {
     if (i == gap_first + gap) {
@@ -321,11 +330,8 @@ TEST(Relocalisation, TrackingResumesAfter45MissingFrames) {
 /// A relocalising frame (a feature search and a registration) does not lay
 /// the map out as well: the reorder due then waits for the next frame.
 TEST(Relocalisation, TheRelocalisingFrameLeavesTheReorderToTheNextFrame) {
-  test::TempDir tmp;
-  test::makeSmallSequence(tmp / "seq", 80, 320, 240);
-  const auto seq = io::Sequence::open(tmp / "seq");
-  const Trajectory gt = io::readTrajectory(tmp / "seq" / "groundtruth.txt");
-  const std::size_t gap_first = 25, gap = 45;
+  const GapScene scene;
+  const auto& [tmp, seq, gt, gap_first, gap] = scene;
   // The 26th frame mapped (index 25 of the mapper's frames) follows the gap;
   // with an interval of 25 frames a reorder is due there.
   const auto results = mapWithGap(seq, gap_first, gap, true, true, false, 25);
@@ -355,11 +361,8 @@ TEST(Relocalisation, TheRelocalisingFrameLeavesTheReorderToTheNextFrame) {
 /// (tracking/free_space.hpp), the sanitizer build with the AVX3 kernels let
 /// the first frame after the gap pass as tracked at a wrong pose (docs/loop.md).
 TEST(Relocalisation, TrackingResumesAfter45MissingFramesWithoutTimestamps) {
-  test::TempDir tmp;
-  test::makeSmallSequence(tmp / "seq", 80, 320, 240);
-  const auto seq = io::Sequence::open(tmp / "seq");
-  const Trajectory gt = io::readTrajectory(tmp / "seq" / "groundtruth.txt");
-  const std::size_t gap_first = 25, gap = 45;
+  const GapScene scene;
+  const auto& [tmp, seq, gt, gap_first, gap] = scene;
   for (const bool scalar : {false, true}) {
     SCOPED_TRACE(scalar ? "scalar reference kernels" : "dispatched kernels");
     const auto results = mapWithGap(seq, gap_first, gap, true, false, scalar);
