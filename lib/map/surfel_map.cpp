@@ -276,6 +276,24 @@ std::uint64_t mortonCode(std::uint32_t x, std::uint32_t y, std::uint32_t z) {
   return spreadBits3(x) | spreadBits3(y) << 1 | spreadBits3(z) << 2;
 }
 
+namespace {
+
+/// The layouts' order of cells: Morton code of the cell's biased coordinates.
+std::uint64_t cellMorton(const Eigen::Vector3i& c) {
+  const auto u = [](int v) { return static_cast<std::uint32_t>(v + kBias); };
+  return mortonCode(u(c.x()), u(c.y()), u(c.z()));
+}
+
+/// The layouts' order inside a cell: Morton code of the 1/8-cell block that
+/// p lies in, for the cell at `origin` (scale = 8 / cell size).
+std::uint32_t blockMorton(const Eigen::Vector3f& p, const Eigen::Vector3f& origin, float scale) {
+  const Eigen::Vector3f q = (p - origin) * scale;
+  const auto g = [](float v) { return static_cast<std::uint32_t>(v > 0.0f ? std::min(v, 7.0f) : 0.0f); };
+  return static_cast<std::uint32_t>(mortonCode(g(q.x()), g(q.y()), g(q.z())));
+}
+
+}  // namespace
+
 void SurfelMap::reorder(std::vector<std::int64_t>* mapping) {
   const std::size_t n_slots = slots();
   // Cells in Morton order of their (biased) coordinates.
@@ -287,9 +305,7 @@ void SurfelMap::reorder(std::vector<std::int64_t>* mapping) {
   std::vector<Cell> cells;
   cells.reserve(cells_.size());
   for (auto& [key, list] : cells_) {
-    const Eigen::Vector3i c = cellCoords(key);
-    const auto u = [](int v) { return static_cast<std::uint32_t>(v + kBias); };
-    cells.push_back({mortonCode(u(c.x()), u(c.y()), u(c.z())), key, &list});
+    cells.push_back({cellMorton(cellCoords(key)), key, &list});
   }
   std::sort(cells.begin(), cells.end(), [](const Cell& a, const Cell& b) { return a.morton < b.morton; });
   std::unordered_map<CellKey, std::uint32_t> rank;
@@ -370,9 +386,7 @@ void SurfelMap::reorder(std::vector<std::int64_t>* mapping) {
       sorted.resize(m);
       bcount.fill(0);
       for (std::size_t k = 0; k < m; ++k) {
-        const Eigen::Vector3f q = (position[members[k]] - origin) * scale;
-        const auto g = [](float v) { return static_cast<std::uint32_t>(v > 0.0f ? std::min(v, 7.0f) : 0.0f); };
-        block[k] = static_cast<std::uint16_t>(mortonCode(g(q.x()), g(q.y()), g(q.z())));
+        block[k] = static_cast<std::uint16_t>(blockMorton(position[members[k]], origin, scale));
         ++bcount[block[k] + 1];
       }
       for (std::size_t b = 0; b < kBlocks; ++b) bcount[b + 1] += bcount[b];
@@ -475,14 +489,11 @@ std::size_t SurfelMap::reorderRange(std::size_t first, std::size_t count, std::v
     if (!have_key || cell_[i] != key) {
       key = cell_[i];
       const Eigen::Vector3i c = cellCoords(key);
-      const auto u = [](int v) { return static_cast<std::uint32_t>(v + kBias); };
-      code = mortonCode(u(c.x()), u(c.y()), u(c.z()));
+      code = cellMorton(c);
       origin = c.cast<float>() * cs;
       have_key = true;
     }
-    const Eigen::Vector3f q = (position[i] - origin) * scale;
-    const auto g = [](float v) { return static_cast<std::uint32_t>(v > 0.0f ? std::min(v, 7.0f) : 0.0f); };
-    keys.push_back({code, static_cast<std::uint32_t>(mortonCode(g(q.x()), g(q.y()), g(q.z()))), static_cast<std::uint32_t>(i)});
+    keys.push_back({code, blockMorton(position[i], origin, scale), static_cast<std::uint32_t>(i)});
   }
   // Sorted as one 64-bit word each: the cell's rank among the range's
   // cells, the block, the slot's offset in the range.
