@@ -2,6 +2,7 @@
 
 #include "fusion_association_kernel.hpp"
 #include "instamap/util/simd.hpp"
+#include "../util/radix_sort.hpp"
 #include "../util/row_chunks.hpp"
 
 #include <atomic>
@@ -13,7 +14,8 @@ namespace instamap::map {
 namespace {
 
 constexpr std::uint64_t kNoOwner = ~std::uint64_t{0};
-constexpr std::int64_t kNone = -1, kCovered = -2;
+constexpr std::int64_t kNone = -1;
+constexpr int kLeftItsCell = -2;  // target_px_ of an owner whose surfel left its cell
 
 std::uint64_t packOwner(float dist2, std::uint32_t pixel) {
   std::uint32_t bits;
@@ -260,13 +262,41 @@ FusionStats SurfelFusion::fuse(SurfelMap& map, const preprocess::FramePyramid& f
     m.confidence = alpha[static_cast<std::size_t>(v * W + u)];
     return m;
   };
-  std::size_t updated = 0;
-  // The surfels are scattered in memory: their arrays are fetched a few
-  // pixels ahead, so that the misses overlap instead of coming one by one.
-  constexpr int kAhead = 8;
-  auto prefetch = [&](std::int64_t a) {
-    if (a < 0) return;
-    const auto k = static_cast<std::size_t>(a);
+  // The owners' surfels are updated in slot order: the surfels of a view lie
+  // in runs of slots (the map's spatial order), so that each run's cache
+  // lines are fetched once and in address order, not again for every image
+  // row that sees it. Each surfel has one owner, so the order changes no
+  // value. The owners are read from the index map's pixels, where each is kept.
+  const std::int32_t* index_px = index_map.index.ptr<std::int32_t>();
+  row_owners_.resize(static_cast<std::size_t>(H) + 1);
+#pragma omp parallel for schedule(static, util::kRowChunk)
+  for (int v = 0; v < H; ++v) {
+    std::size_t n = 0;
+    for (std::size_t q = static_cast<std::size_t>(v * W), e = q + static_cast<std::size_t>(W); q < e; ++q) {
+      n += owner[q].load(std::memory_order_relaxed) != kNoOwner;
+    }
+    row_owners_[static_cast<std::size_t>(v) + 1] = n;
+  }
+  row_owners_[0] = 0;
+  for (int v = 0; v < H; ++v) row_owners_[static_cast<std::size_t>(v) + 1] += row_owners_[static_cast<std::size_t>(v)];
+  owners_.resize(row_owners_.back());
+#pragma omp parallel for schedule(static, util::kRowChunk)
+  for (int v = 0; v < H; ++v) {
+    std::size_t k = row_owners_[static_cast<std::size_t>(v)];
+    for (std::size_t q = static_cast<std::size_t>(v * W), e = q + static_cast<std::size_t>(W); q < e; ++q) {
+      const std::uint64_t o = owner[q].load(std::memory_order_relaxed);
+      // The surfel at q is the one its owner proposed: slot, then the owner's pixel.
+      if (o != kNoOwner) owners_[k++] = static_cast<std::uint64_t>(index_px[q]) << 32 | (o & 0xFFFFFFFFu);
+    }
+  }
+  int slot_bits = 1;
+  while (slot_bits < 32 && (std::size_t{1} << slot_bits) < map.slots()) ++slot_bits;
+  util::radixSort(owners_, 32, slot_bits, owners_tmp_);
+  const std::uint64_t* owners = owners_.data();
+  const auto n_owners = static_cast<std::ptrdiff_t>(owners_.size());
+  // Ahead of the hardware's own fetching, which follows each array alone.
+  constexpr std::ptrdiff_t kAhead = 8;
+  auto prefetch = [&](std::size_t k) {
     __builtin_prefetch(&map.position[k], 1);
     __builtin_prefetch(&map.normal[k], 1);
     __builtin_prefetch(&map.colour[k], 1);
@@ -276,42 +306,36 @@ FusionStats SurfelFusion::fuse(SurfelMap& map, const preprocess::FramePyramid& f
     __builtin_prefetch(&map.observations[k], 1);
     map.prefetchCell(k);
   };
-#pragma omp parallel for schedule(static, util::kRowChunk) reduction(+ : updated)
-  for (int v = 0; v < H; ++v) {
-    for (int u = 0; u < W; ++u) {
-      const std::size_t pix = static_cast<std::size_t>(v * W + u);
-      if (u + kAhead < W) prefetch(candidate_[pix + kAhead]);
-      const std::int64_t c = candidate_[pix];
-      if (c < 0) continue;
-      const auto i = static_cast<std::size_t>(c);
-      if ((owner[static_cast<std::size_t>(target_px_[pix])].load(std::memory_order_relaxed) & 0xFFFFFFFFu) != pix) {
-        candidate_[pix] = kCovered;
-        continue;
+  std::size_t updated = 0;
+#pragma omp parallel for schedule(static) reduction(+ : updated)
+  for (std::ptrdiff_t k = 0; k < n_owners; ++k) {
+    if (k + kAhead < n_owners) prefetch(static_cast<std::size_t>(owners[k + kAhead] >> 32));
+    const auto i = static_cast<std::size_t>(owners[k] >> 32);
+    const auto pix = static_cast<std::size_t>(owners[k] & 0xFFFFFFFFu);
+    const int u = static_cast<int>(pix % static_cast<std::size_t>(W)), v = static_cast<int>(pix / static_cast<std::size_t>(W));
+    const Surfel m = measure(u, v);
+    fuseMeasurement(map, i, m.position, m.normal, m.colour, m.radius, m.confidence, now, growth);
+    if (semantics) {
+      // p_o: running average over the frames that observed the surfel.
+      if (updatesObjectProbability(*semantics, map.instance[i])) {
+        const float po = semantics->p_object.at<float>(v, u);
+        const auto obs = static_cast<float>(map.observations[i]);
+        map.p_object[i] = (map.p_object[i] * obs + po) / (obs + 1.0f);
       }
-      const Surfel m = measure(u, v);
-      fuseMeasurement(map, i, m.position, m.normal, m.colour, m.radius, m.confidence, now, growth);
-      if (semantics) {
-        // p_o: running average over the frames that observed the surfel.
-        if (updatesObjectProbability(*semantics, map.instance[i])) {
-          const float po = semantics->p_object.at<float>(v, u);
-          const auto obs = static_cast<float>(map.observations[i]);
-          map.p_object[i] = (map.p_object[i] * obs + po) / (obs + 1.0f);
-        }
-        const int inst = semantics->instance.at<int>(v, u);
-        if (inst != 0) {
-          if (config_.label_vote) {
-            voteLabel(map.instance[i], map.label_votes[i], inst);
-          } else {
-            map.instance[i] = inst;
-          }
+      const int inst = semantics->instance.at<int>(v, u);
+      if (inst != 0) {
+        if (config_.label_vote) {
+          voteLabel(map.instance[i], map.label_votes[i], inst);
+        } else {
+          map.instance[i] = inst;
         }
       }
-      if (map.observations[i] < 65535) ++map.observations[i];
-      ++updated;
-      // Whether the update took it out of its cell, while its position is
-      // at hand (re-filed below, serially); owners that stay are done.
-      if (!map.leftItsCell(i)) candidate_[pix] = kCovered;
     }
+    if (map.observations[i] < 65535) ++map.observations[i];
+    ++updated;
+    // Whether the update took it out of its cell, while its position is
+    // at hand (re-filed below, serially, in pixel order).
+    if (map.leftItsCell(i)) target_px_[pix] = kLeftItsCell;
   }
   stats.updated = updated;
 
@@ -362,10 +386,9 @@ FusionStats SurfelFusion::fuse(SurfelMap& map, const preprocess::FramePyramid& f
       }
     }
   }
-  // Owners that left their cell (the only candidates left >= 0, found in
-  // pass 2): re-filed in the spatial index, serially, in pixel order.
+  // Owners whose surfel left its cell (marked in pass 2): re-filed in the spatial index, serially, in pixel order.
   for (std::size_t pix = 0; pix < candidate_.size(); ++pix) {
-    if (candidate_[pix] >= 0) map.moved(static_cast<std::size_t>(candidate_[pix]));
+    if (target_px_[pix] == kLeftItsCell) map.moved(static_cast<std::size_t>(candidate_[pix]));
   }
   stats.removed_stale = map.removeStaleUnstable(now);
   return stats;

@@ -1,5 +1,7 @@
 #include "instamap/map/surfel_map.hpp"
 
+#include "../util/radix_sort.hpp"
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -255,21 +257,6 @@ std::uint64_t spreadBits3(std::uint64_t x) {
   return x;
 }
 
-/// Sorts distinct keys of `bits` bits: least significant digit first, 11 bits a pass.
-void radixSort(std::vector<std::uint64_t>& v, int bits, std::vector<std::uint64_t>& tmp) {
-  constexpr int kDigit = 11;
-  constexpr std::size_t kBuckets = std::size_t{1} << kDigit;
-  tmp.resize(v.size());
-  std::vector<std::size_t> count(kBuckets + 1);
-  for (int shift = 0; shift < bits; shift += kDigit) {
-    std::fill(count.begin(), count.end(), 0);
-    for (const std::uint64_t x : v) ++count[((x >> shift) & (kBuckets - 1)) + 1];
-    for (std::size_t b = 0; b < kBuckets; ++b) count[b + 1] += count[b];
-    for (const std::uint64_t x : v) tmp[count[(x >> shift) & (kBuckets - 1)]++] = x;
-    v.swap(tmp);
-  }
-}
-
 }  // namespace
 
 std::uint64_t mortonCode(std::uint32_t x, std::uint32_t y, std::uint32_t z) {
@@ -518,7 +505,7 @@ std::size_t SurfelMap::reorderRange(std::size_t first, std::size_t count, std::v
       }
       packed[k] = (rank << 9 | keys[k].block) << slot_bits | (keys[k].slot - first);
     }
-    radixSort(packed, key_bits, sc.key_sort);
+    util::radixSort(packed, 0, key_bits, sc.key_sort);
   } else {
     // More cells and slots than a word has bits for (at no real range size): by the whole key.
     std::sort(keys.begin(), keys.end(), [](const Key& x, const Key& y) {

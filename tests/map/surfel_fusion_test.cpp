@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include "instamap/map/surfel_fusion.hpp"
 
 using namespace instamap;
@@ -101,6 +103,29 @@ TEST(SurfelFusion, EachSurfelIsUpdatedOnceByThePixelNearestItsCentre) {
   EXPECT_EQ(st.added, valid - 9);
   EXPECT_NEAR(m.confidence[i], 1.0f + measurementConfidence(40.0f, 30.0f, 39.5f, 29.5f, 0.6f), 1e-5f);
   EXPECT_EQ(m.last_update[i], 1);
+}
+
+TEST(SurfelFusion, SurfelsThatAnUpdateMovesIntoAnotherCellAreFiledThere) {
+  SurfelFusion f;
+  MapConfig c;
+  c.cell_size = 0.02;  // cells [0.98, 1.00) and [1.00, 1.02) in depth
+  SurfelMap m(c);
+  fuseOnce(f, m, wall(0.99f), 0);
+  const std::size_t added = m.size();
+  // The wall seen 2.5 cm further (inside the depth window): each update
+  // moves its surfel to about 1.0025 m, into the next cell.
+  const FusionStats s = fuseOnce(f, m, wall(1.015f), 1);
+  EXPECT_EQ(s.updated, added);
+  std::size_t moved = 0;
+  std::vector<std::uint32_t> got;
+  for (std::size_t i = 0; i < m.slots(); ++i) {
+    if (!m.alive[i]) continue;
+    moved += m.position[i].z() >= 1.0f;
+    got.clear();
+    m.collectInBox(m.position[i], m.position[i], got);
+    EXPECT_NE(std::find(got.begin(), got.end(), static_cast<std::uint32_t>(i)), got.end()) << "surfel " << i;
+  }
+  EXPECT_EQ(moved, added);
 }
 
 TEST(SurfelFusion, FreeSpaceViolationsAreRemoved) {

@@ -152,10 +152,12 @@ private:
   FusionConfig config_;
   // Scratch reused across frames; per-frame work touches only what the
   // frame's pixels touch, never the whole map.
-  mutable std::vector<std::int64_t> candidate_;  // per pixel: surfel proposed, -1 none, -2 covered
-  mutable std::vector<int> target_px_;           // per pixel: the index-map pixel of the surfel proposed
+  mutable std::vector<std::int64_t> candidate_;  // per pixel: surfel proposed, -1 none
+  mutable std::vector<int> target_px_;           // per pixel: the index-map pixel of the surfel proposed; -2 once its owner moved it out of its cell
   mutable std::vector<std::int64_t> doomed_;     // per pixel: unstable surfel to remove, -1 none
   mutable std::vector<int> merged_;              // per pixel: index-map pixel of a surfel merged into a stable one, -1 none
+  mutable std::vector<std::size_t> row_owners_;      // pass 2: owners before each row (prefix sums), H + 1
+  mutable std::vector<std::uint64_t> owners_, owners_tmp_;  // pass 2: owners as slot << 32 | pixel, sorted by slot
   mutable std::vector<std::vector<Surfel>> new_surfels_;  // per row: pass 3's new surfels, in pixel order
   mutable std::vector<float> alpha_;                // per pixel: measurementConfidence
   mutable std::array<float, 5> alpha_key_{};        // what alpha_ was computed for: width, height, cx, cy, sigma
