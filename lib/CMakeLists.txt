@@ -72,6 +72,7 @@ add_library(instamap
   semantics/mask_depth_gate.cpp
   util/base64.cpp
   util/simd.cpp
+  util/radix_sort.cpp
   tracking/gauss_newton_simd.cpp
   preprocess/bilateral_simd.cpp
   preprocess/pyramid_simd.cpp

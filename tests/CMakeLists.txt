@@ -31,7 +31,7 @@ function(instamap_test name)
                        PROPERTIES LABELS "${T_LABELS}" ENVIRONMENT "${T_ENV}")
 endfunction()
 
-instamap_test(test_util LABELS unit SOURCES util/json_test.cpp util/files_test.cpp)
+instamap_test(test_util LABELS unit SOURCES util/json_test.cpp util/files_test.cpp util/radix_sort_test.cpp)
 instamap_test(test_io LABELS unit SOURCES
   io/tum_list_test.cpp io/camera_config_test.cpp io/sequence_test.cpp
   io/trajectory_io_test.cpp io/predictions_test.cpp io/ply_test.cpp io/ycb_video_test.cpp io/run_folder_test.cpp)
