@@ -594,7 +594,19 @@ std::size_t SurfelMap::removeStaleUnstable(int now) {
     if (add_cache_.due == &unstable_due_.begin()->second) add_cache_.due = nullptr;
     unstable_due_.erase(unstable_due_.begin());
     std::sort(due.begin(), due.end());
-    for (const std::uint32_t i : due) {
+    // The slots lie scattered over the arrays: the ones a few entries ahead
+    // are fetched early, so that the misses overlap.
+    constexpr std::size_t kAhead = 16;
+    for (std::size_t k = 0; k < due.size(); ++k) {
+      if (k + kAhead < due.size()) {
+        const std::uint32_t a = due[k + kAhead];
+        __builtin_prefetch(&alive[a]);
+        __builtin_prefetch(&confidence[a]);
+        __builtin_prefetch(&last_update[a]);
+        __builtin_prefetch(&cell_[a]);
+        __builtin_prefetch(&slot_in_cell_[a]);
+      }
+      const std::uint32_t i = due[k];
       // A reused slot is judged on its current surfel's own times.
       if (!alive[i] || isStable(i)) continue;
       if (now - last_update[i] >= config_.unstable_timeout) {
