@@ -361,11 +361,10 @@ FusionStats SurfelFusion::fuse(SurfelMap& map, const preprocess::FramePyramid& f
       row.push_back(s);
     }
   }
-  for (const std::vector<Surfel>& row : new_surfels_) {
-    const std::size_t added = map.add(row);
-    stats.added += added;
-    stats.dropped_capacity += row.size() - added;
-  }
+  std::size_t measured = 0;
+  for (const std::vector<Surfel>& row : new_surfels_) measured += row.size();
+  stats.added = map.addRows(new_surfels_);
+  stats.dropped_capacity = measured - stats.added;
 
   // Pass 4: clean-up of surfels no pixel updated, then the owners' bookkeeping.
   // The index map's surfel at pixel q was updated when q has an owner.

@@ -101,22 +101,7 @@ std::int64_t SurfelMap::add(const Surfel& s) {
   refine_frames[i] = s.refine_frames;
   label_votes[i] = s.label_votes;
   alive[i] = 1;
-  const CellKey key = cellOf(s.position, static_cast<float>(config_.cell_size));
-  AddCache& c = add_cache_;
-  if (!c.list || c.key != key) {
-    c.list = &cells_[key];
-    c.key = key;
-  }
-  auto& list = *c.list;
-  cell_[i] = key;
-  slot_in_cell_[i] = static_cast<std::uint32_t>(list.size());
-  list.push_back(i);
-  const std::int32_t due = s.last_update + config_.unstable_timeout;
-  if (!c.due || c.due_time != due) {
-    c.due = &unstable_due_[due];
-    c.due_time = due;
-  }
-  c.due->push_back(i);
+  fileNew(i, cellOf(s.position, static_cast<float>(config_.cell_size)), s.last_update);
   ++alive_count_;
   return i;
 }
@@ -147,6 +132,106 @@ std::size_t SurfelMap::add(const std::vector<Surfel>& batch) {
     added += add(s) >= 0;
   }
   return added;
+}
+
+std::size_t SurfelMap::addRows(const std::vector<std::vector<Surfel>>& rows) {
+  std::size_t total = 0;
+  for (const auto& row : rows) total += row.size();
+  // What add() one by one would do: the first surfels up to the capacity,
+  // each taking the top of the free list, then new slots at the end.
+  const std::size_t n = std::min(total, config_.capacity > alive_count_ ? config_.capacity - alive_count_ : 0);
+  dropped_ += total - n;
+  std::vector<std::uint32_t>& slot = add_slots_;
+  slot.resize(n);
+  std::size_t k = 0;
+  for (; k < n && !free_.empty(); ++k) {
+    slot[k] = free_.back();
+    free_.pop_back();
+  }
+  if (k < n) {
+    const std::size_t first = slots(), grow = n - k;
+    for (std::size_t j = 0; j < grow; ++j) slot[k + j] = static_cast<std::uint32_t>(first + j);
+    const std::size_t size = first + grow;
+    position.resize(size);
+    normal.resize(size);
+    colour.resize(size);
+    confidence.resize(size);
+    radius.resize(size);
+    p_object.resize(size);
+    init_time.resize(size);
+    last_update.resize(size);
+    instance.resize(size);
+    observations.resize(size);
+    refine_count.resize(size);
+    refine_frames.resize(size);
+    label_votes.resize(size);
+    alive.resize(size);
+    cell_.resize(size);
+    slot_in_cell_.resize(size);
+  }
+  // The values in parallel (each slot is written once), then the spatial
+  // index and the unstable queue in order, as add() files them.
+  std::vector<std::size_t>& start = add_row_start_;
+  start.resize(rows.size() + 1);
+  start[0] = 0;
+  for (std::size_t r = 0; r < rows.size(); ++r) start[r + 1] = start[r] + rows[r].size();
+  std::vector<CellKey>& key = add_keys_;
+  key.resize(n);
+  const auto cell_size = static_cast<float>(config_.cell_size);
+#pragma omp parallel for schedule(dynamic, 16)
+  for (long r = 0; r < static_cast<long>(rows.size()); ++r) {
+    const std::vector<Surfel>& row = rows[static_cast<std::size_t>(r)];
+    for (std::size_t j = 0, g = start[static_cast<std::size_t>(r)]; j < row.size() && g < n; ++j, ++g) {
+      const Surfel& s = row[j];
+      const std::uint32_t i = slot[g];
+      position[i] = s.position;
+      normal[i] = s.normal;
+      colour[i] = s.colour;
+      confidence[i] = s.confidence;
+      radius[i] = s.radius;
+      p_object[i] = s.p_object;
+      init_time[i] = s.init_time;
+      last_update[i] = s.last_update;
+      instance[i] = s.instance;
+      observations[i] = s.observations;
+      refine_count[i] = s.refine_count;
+      refine_frames[i] = s.refine_frames;
+      label_votes[i] = s.label_votes;
+      alive[i] = 1;
+      key[g] = cellOf(s.position, cell_size);
+    }
+  }
+  constexpr std::size_t kAhead = 8;
+  std::size_t g = 0;
+  for (const auto& row : rows) {
+    for (std::size_t j = 0; j < row.size() && g < n; ++j, ++g) {
+      if (g + kAhead < n) {
+        __builtin_prefetch(&cell_[slot[g + kAhead]], 1);
+        __builtin_prefetch(&slot_in_cell_[slot[g + kAhead]], 1);
+      }
+      fileNew(slot[g], key[g], row[j].last_update);
+    }
+  }
+  alive_count_ += n;
+  return n;
+}
+
+void SurfelMap::fileNew(std::uint32_t i, CellKey key, std::int32_t last_update_time) {
+  AddCache& c = add_cache_;
+  if (!c.list || c.key != key) {
+    c.list = &cells_[key];
+    c.key = key;
+  }
+  auto& list = *c.list;
+  cell_[i] = key;
+  slot_in_cell_[i] = static_cast<std::uint32_t>(list.size());
+  list.push_back(i);
+  const std::int32_t due = last_update_time + config_.unstable_timeout;
+  if (!c.due || c.due_time != due) {
+    c.due = &unstable_due_[due];
+    c.due_time = due;
+  }
+  c.due->push_back(i);
 }
 
 void SurfelMap::unlinkFromCell(std::size_t i) {

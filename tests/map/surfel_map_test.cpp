@@ -38,6 +38,12 @@ TEST(SurfelMap, CapacityIsReportedNotACrash) {
   EXPECT_GE(m.add(at(0, 0, 0)), 0);
   EXPECT_EQ(m.add(at(0, 0, 0)), -1);
   EXPECT_EQ(m.droppedForCapacity(), 1u);
+  // Rows: the first that fit are added, in order; the rest are dropped.
+  SurfelMap rows(c);
+  EXPECT_EQ(rows.addRows({{at(1, 0, 0)}, {}, {at(2, 0, 0), at(3, 0, 0)}}), 2u);
+  EXPECT_EQ(rows.size(), 2u);
+  EXPECT_EQ(rows.droppedForCapacity(), 1u);
+  EXPECT_FLOAT_EQ(rows.position[1].x(), 2.0f);
 }
 
 TEST(SurfelMap, PreallocatedArraysNeverMoveToGrowNorShrinkInAReorder) {
@@ -96,12 +102,20 @@ TEST(SurfelMap, BatchAddsTakeTheSlotsAndCellsOfSingleAddsAfterCellsAndBucketsGo)
     std::sort(got.begin(), got.end());
     return got;
   };
-  SurfelMap batched, single;
+  SurfelMap batched, single, rowed;
+  // Rows of the batch as fusion hands them over (pass 3, a row of the image each).
+  auto rowsOf = [](const std::vector<Surfel>& batch) {
+    std::vector<std::vector<Surfel>> rows(3);
+    for (std::size_t k = 0; k < batch.size(); ++k) rows[k * 3 / batch.size()].push_back(batch[k]);
+    rows.insert(rows.begin() + 1, std::vector<Surfel>{});  // an image row with no new surfel
+    return rows;
+  };
   std::vector<Surfel> first;
   for (int k = 0; k < 40; ++k) first.push_back(at(0.1f + 0.4f * static_cast<float>(k % 4), 0.1f, 0.1f, 1.0f, 0));
   EXPECT_EQ(batched.add(first), first.size());
+  EXPECT_EQ(rowed.addRows(rowsOf(first)), first.size());
   for (const Surfel& s : first) single.add(s);
-  for (SurfelMap* m : {&batched, &single}) {
+  for (SurfelMap* m : {&batched, &single, &rowed}) {
     // Empty the last cell (x in [1.2, 1.6)) and let the frame-0 bucket go.
     for (std::size_t i = 3; i < m->slots(); i += 4) m->remove(i);
     EXPECT_EQ(m->removeStaleUnstable(20), 30u);
@@ -111,18 +125,30 @@ TEST(SurfelMap, BatchAddsTakeTheSlotsAndCellsOfSingleAddsAfterCellsAndBucketsGo)
   std::vector<Surfel> second;
   for (int k = 0; k < 30; ++k) second.push_back(at(1.3f - 0.4f * static_cast<float>(k % 4), 0.1f, 0.1f, 1.0f, 0));
   EXPECT_EQ(batched.add(second), second.size());
+  // More than the free slots (30): the rest at new slots at the end.
+  second.push_back(at(0.2f, 0.2f, 0.1f, 1.0f, 0));
+  second.push_back(at(1.25f, 0.2f, 0.1f, 1.0f, 0));
+  EXPECT_EQ(batched.add({second.end() - 2, second.end()}), 2u);
+  EXPECT_EQ(rowed.addRows(rowsOf(second)), second.size());
   for (const Surfel& s : second) single.add(s);
   ASSERT_EQ(batched.slots(), single.slots());
-  EXPECT_EQ(batched.size(), 30u);
+  ASSERT_EQ(rowed.slots(), single.slots());
+  EXPECT_EQ(batched.size(), 32u);
   EXPECT_EQ(batched.alive, single.alive);
   EXPECT_EQ(batched.position, single.position);
+  EXPECT_EQ(rowed.alive, single.alive);
+  EXPECT_EQ(rowed.position, single.position);
+  EXPECT_EQ(rowed.last_update, single.last_update);
   for (const float x : {0.1f, 0.5f, 0.9f, 1.3f}) {
     EXPECT_EQ(cellMembers(batched, x), cellMembers(single, x)) << x;
+    EXPECT_EQ(cellMembers(rowed, x), cellMembers(single, x)) << x;
     EXPECT_FALSE(cellMembers(batched, x).empty()) << x;
   }
   // The new surfels are in a bucket of their own: all go at the next check.
-  EXPECT_EQ(batched.removeStaleUnstable(20), 30u);
+  EXPECT_EQ(batched.removeStaleUnstable(20), 32u);
   EXPECT_EQ(batched.size(), 0u);
+  EXPECT_EQ(rowed.removeStaleUnstable(20), 32u);
+  EXPECT_EQ(rowed.size(), 0u);
 }
 
 /// The cells inside planes, marked a bit per slot: exactly the surfels of the

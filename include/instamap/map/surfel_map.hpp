@@ -91,6 +91,11 @@ public:
   /// scattered over the map's arrays). Returns how many were added; the
   /// rest were dropped at capacity.
   std::size_t add(const std::vector<Surfel>& batch);
+  /// Adds the rows' surfels in order, taking the slots, cells and unstable
+  /// buckets that add() one by one would (the rest dropped at capacity), with
+  /// the values written by the OpenMP threads together. Returns how many
+  /// were added.
+  std::size_t addRows(const std::vector<std::vector<Surfel>>& rows);
   /// Removes surfel i (its slot is reused later).
   void remove(std::size_t i);
   /// Call after changing position[i]: keeps the spatial index right.
@@ -177,6 +182,9 @@ public:
 
 private:
   void unlinkFromCell(std::size_t i);
+  /// Files the new surfel i (values written) in cell `key` and in the
+  /// unstable bucket of its last update, as add() does.
+  void fileNew(std::uint32_t i, CellKey key, std::int32_t last_update_time);
   /// Reserves room for n slots in every per-surfel array (none where that
   /// much cannot be reserved).
   void reserveSlots(std::size_t n);
@@ -192,6 +200,10 @@ private:
   /// order and each in slot order, instead of a heap pop per slot.
   std::map<std::int32_t, std::vector<std::uint32_t>> unstable_due_;
   std::size_t alive_count_ = 0, dropped_ = 0;
+  // addRows()' scratch, kept between calls (a copy starts with its own).
+  std::vector<std::uint32_t> add_slots_;
+  std::vector<std::size_t> add_row_start_;
+  std::vector<CellKey> add_keys_;
   /// add()'s last cell list and unstable bucket: fusion adds a frame's new
   /// surfels in pixel order, mostly to the cell and the bucket of the one
   /// before. Reset where a cell or a bucket is erased, and in a copy (its
