@@ -367,27 +367,40 @@ FusionStats SurfelFusion::fuse(SurfelMap& map, const preprocess::FramePyramid& f
   stats.dropped_capacity = measured - stats.added;
 
   // Pass 4: clean-up of surfels no pixel updated, then the owners' bookkeeping.
-  // The index map's surfel at pixel q was updated when q has an owner.
+  // The index map's surfel at pixel q was updated when q has an owner. The
+  // pixels are read row by row in parallel into events (slot << 2 | kind);
+  // the map changes serially, in pixel order: removals, then re-filing.
   auto updatedThisFrame = [&](std::size_t q) { return owner[q].load(std::memory_order_relaxed) != kNoOwner; };
-  for (std::size_t pix = 0; pix < doomed_.size(); ++pix) {
-    const std::int64_t d = doomed_[pix];  // the surfel at this very pixel
-    const int mq = merged_[pix];
-    if (d >= 0 && map.alive[static_cast<std::size_t>(d)] && !updatedThisFrame(pix)) {
-      map.remove(static_cast<std::size_t>(d));
-      ++stats.removed_free_space;
-    }
-    if (mq >= 0) {
-      const auto m = static_cast<std::size_t>(index_map.index.ptr<int>()[mq]);
-      if (map.alive[m] && !updatedThisFrame(static_cast<std::size_t>(mq))) {
-        // Its pixel's measurement went to the stable surfel it coincides with.
-        map.remove(m);
-        ++stats.merged;
+  enum : std::uint64_t { kFreeSpace = 0, kMerged = 1, kMoved = 2 };
+  const int* index_at = index_map.index.ptr<int>();
+  events_.resize(static_cast<std::size_t>(H));
+#pragma omp parallel for schedule(static, util::kRowChunk)
+  for (int v = 0; v < H; ++v) {
+    std::vector<std::uint64_t>& row = events_[static_cast<std::size_t>(v)];
+    row.clear();
+    for (std::size_t pix = static_cast<std::size_t>(v * W), e = pix + static_cast<std::size_t>(W); pix < e; ++pix) {
+      const std::int64_t d = doomed_[pix];  // the surfel at this very pixel
+      if (d >= 0 && !updatedThisFrame(pix)) row.push_back(static_cast<std::uint64_t>(d) << 2 | kFreeSpace);
+      // Its pixel's measurement went to the stable surfel it coincides with.
+      const int mq = merged_[pix];
+      if (mq >= 0 && !updatedThisFrame(static_cast<std::size_t>(mq))) {
+        row.push_back(static_cast<std::uint64_t>(index_at[mq]) << 2 | kMerged);
       }
+      // An owner whose surfel left its cell (marked in pass 2).
+      if (target_px_[pix] == kLeftItsCell) row.push_back(static_cast<std::uint64_t>(candidate_[pix]) << 2 | kMoved);
     }
   }
-  // Owners whose surfel left its cell (marked in pass 2): re-filed in the spatial index, serially, in pixel order.
-  for (std::size_t pix = 0; pix < candidate_.size(); ++pix) {
-    if (target_px_[pix] == kLeftItsCell) map.moved(static_cast<std::size_t>(candidate_[pix]));
+  for (const std::vector<std::uint64_t>& row : events_) {
+    for (const std::uint64_t e : row) {
+      const auto i = static_cast<std::size_t>(e >> 2);
+      if ((e & 3) == kMoved || !map.alive[i]) continue;
+      map.remove(i);
+      ++((e & 3) == kFreeSpace ? stats.removed_free_space : stats.merged);
+    }
+  }
+  for (const std::vector<std::uint64_t>& row : events_) {
+    for (const std::uint64_t e : row)
+      if ((e & 3) == kMoved) map.moved(static_cast<std::size_t>(e >> 2));
   }
   stats.removed_stale = map.removeStaleUnstable(now);
   return stats;
