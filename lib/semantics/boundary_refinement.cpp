@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include "instamap/semantics/instance_fusion.hpp"
+#include "../util/row_chunks.hpp"
 
 namespace instamap::semantics {
 namespace {
@@ -40,8 +41,18 @@ RefinementStats BoundaryRefiner::apply(map::SurfelMap& map, const map::RenderedM
   RefinementStats st;
   if (!config_.enabled) return st;
   const cv::Mat& index = index_map.index;
-  cv::Mat map_labels;  // built on first need: labels of the map's object surfels in view
+  // Each surfel sits at one pixel of the index map, so the rows' candidates
+  // take their window step in parallel. Those whose window ends in an
+  // assignment are then assigned in pixel order: the map's labels, read
+  // where the frame has no instance nearby, include the ones assigned before.
+  // (The steps leave refine_frames below kRefinedSurfel, window <= 254, so
+  // they change no surfel's objectInstance.)
+  assign_.resize(static_cast<std::size_t>(index.rows));
+  std::size_t candidates = 0, reset = 0;
+#pragma omp parallel for schedule(static, util::kRowChunk) reduction(+ : candidates, reset)
   for (int v = 0; v < index.rows; ++v) {
+    std::vector<int>& assign = assign_[static_cast<std::size_t>(v)];
+    assign.clear();
     const int* idx = index.ptr<int>(v);
     for (int u = 0; u < index.cols; ++u) {
       if (idx[u] < 0) continue;
@@ -51,14 +62,22 @@ RefinementStats BoundaryRefiner::apply(map::SurfelMap& map, const map::RenderedM
         map.refine_count[i] = map.refine_frames[i] = 0;  // theta starts at 0 when it becomes a candidate
         continue;
       }
-      ++st.candidates;
+      ++candidates;
       RefineState s{map.refine_count[i], map.refine_frames[i]};
       const bool nearby = nearestLabel(sem.instance, u, v, config_.neighbourhood_px) != 0;
       const RefineOutcome o = refineStep(s, sem.p_object.at<float>(v, u), nearby, config_);
       map.refine_count[i] = static_cast<std::uint8_t>(s.theta);
       map.refine_frames[i] = static_cast<std::uint8_t>(s.frames);
-      if (o == RefineOutcome::Reset) ++st.reset;
-      if (o != RefineOutcome::Assign) continue;
+      if (o == RefineOutcome::Reset) ++reset;
+      if (o == RefineOutcome::Assign) assign.push_back(u);
+    }
+  }
+  st.candidates = candidates;
+  st.reset = reset;
+  cv::Mat map_labels;  // built on first need: labels of the map's object surfels in view
+  for (int v = 0; v < index.rows; ++v) {
+    for (const int u : assign_[static_cast<std::size_t>(v)]) {
+      const auto i = static_cast<std::size_t>(index.ptr<int>(v)[u]);
       int id = nearestLabel(sem.instance, u, v, config_.assign_radius_px);
       if (id == 0) {
         if (map_labels.empty()) map_labels = labelIndexMap(map, index_map);

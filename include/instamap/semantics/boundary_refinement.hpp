@@ -11,6 +11,7 @@
 /// The paper states "theta exceeds sigma" with n = sigma = 10, which a
 /// counter of at most n could never do; instamap reads it as "reaches".
 #include <cstdint>
+#include <vector>
 
 #include <opencv2/core.hpp>
 
@@ -69,6 +70,7 @@ public:
 
 private:
   RefinementConfig config_;
+  mutable std::vector<std::vector<int>> assign_;  // scratch: per row, the columns whose window ended in an assignment
 };
 
 }  // namespace instamap::semantics
