@@ -106,3 +106,30 @@ TEST(BoundaryRefiner, SurfelsOutsideTheBandAreLeftAlone) {
   for (int k = 0; k < 12; ++k) BoundaryRefiner(off).apply(w2.map, w2.index, w2.sem);
   EXPECT_EQ(w2.map.objectInstance(0), 0);
 }
+
+/// Assignments go in pixel order, and one that finds no object pixel of the
+/// frame near it takes the label of the map's object surfels near it,
+/// counting those assigned before it in the same frame.
+TEST(BoundaryRefiner, ALaterAssignmentSeesTheEarlierOnesOfTheFrame) {
+  map::SurfelMap m;
+  map::Surfel s;
+  s.p_object = 0.45f;
+  m.add(s);  // A, at pixel (4, 4)
+  m.add(s);  // B, at pixel (10, 4)
+  map::RenderedModel index;
+  index.index = cv::Mat(9, 40, CV_32S, cv::Scalar(-1));
+  index.index.at<int>(4, 4) = 0;
+  index.index.at<int>(4, 10) = 1;
+  map::PixelSemantics sem;
+  sem.p_object = cv::Mat(9, 40, CV_32F, cv::Scalar(0.45));
+  sem.instance = cv::Mat::zeros(9, 40, CV_32S);
+  sem.instance.at<int>(4, 3) = 7;  // beside A; 7 pixels from B, beyond the assignment radius
+  RefinementConfig c;
+  c.window = 1;  // a decision every frame
+  c.sigma = 0;   // which assigns whatever theta
+  const RefinementStats st = BoundaryRefiner(c).apply(m, index, sem);
+  EXPECT_EQ(st.candidates, 2u);
+  EXPECT_EQ(st.assigned, 2u);
+  EXPECT_EQ(m.instance[0], 7);  // from the frame
+  EXPECT_EQ(m.instance[1], 7);  // from A, 6 pixels away, assigned just before
+}
