@@ -15,10 +15,9 @@ void radixSort(std::vector<std::uint64_t>& v, int first_bit, int bits, std::vect
   const std::size_t n = v.size();
   tmp.resize(n);
   const int threads = n < kParallelFrom ? 1 : std::max(1, omp_get_max_threads());
-  const auto T = static_cast<std::size_t>(threads);
   // count[t * kBuckets + d]: keys of thread t's part with digit d, then where
   // the first of them goes (buckets in order, inside a bucket the parts in order).
-  std::vector<std::size_t> count(T * kBuckets);
+  std::vector<std::size_t> count(static_cast<std::size_t>(threads) * kBuckets);
   for (int shift = first_bit; shift < first_bit + bits; shift += kDigit) {
     const int digit = std::min(kDigit, first_bit + bits - shift);
     const std::uint64_t mask = (std::uint64_t{1} << digit) - 1;
@@ -26,6 +25,8 @@ void radixSort(std::vector<std::uint64_t>& v, int first_bit, int bits, std::vect
     std::uint64_t* out = tmp.data();
 #pragma omp parallel num_threads(threads)
     {
+      // The team may have fewer threads than asked for (OMP_DYNAMIC, nesting).
+      const auto T = static_cast<std::size_t>(omp_get_num_threads());
       const auto t = static_cast<std::size_t>(omp_get_thread_num());
       const std::size_t lo = n * t / T, hi = n * (t + 1) / T;
       std::size_t* c = count.data() + t * kBuckets;

@@ -45,3 +45,17 @@ TEST(RadixSort, IgnoresTheBitsAboveTheSortedOnes) {
   const std::vector<std::uint64_t> want{std::uint64_t{5} << 40 | 1, 2, std::uint64_t{9} << 40 | 3, std::uint64_t{1} << 40 | 3};
   EXPECT_EQ(v, want);
 }
+
+TEST(RadixSort, SortsInATeamSmallerThanItAsksFor) {
+  // Called inside a parallel region the sort's own team has one thread
+  // (nesting is off), while omp_get_max_threads() may still say more.
+  std::vector<std::uint64_t> v = randomKeys(200'000, 11), tmp;
+  std::vector<std::uint64_t> want = v;
+  std::stable_sort(want.begin(), want.end(), [](std::uint64_t a, std::uint64_t b) { return a >> 32 < b >> 32; });
+#pragma omp parallel num_threads(2)
+  {
+#pragma omp single
+    radixSort(v, 32, 13, tmp);
+  }
+  EXPECT_EQ(v, want);
+}
