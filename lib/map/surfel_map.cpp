@@ -87,20 +87,7 @@ std::int64_t SurfelMap::add(const Surfel& s) {
     cell_.push_back(0);
     slot_in_cell_.push_back(0);
   }
-  position[i] = s.position;
-  normal[i] = s.normal;
-  colour[i] = s.colour;
-  confidence[i] = s.confidence;
-  radius[i] = s.radius;
-  p_object[i] = s.p_object;
-  init_time[i] = s.init_time;
-  last_update[i] = s.last_update;
-  instance[i] = s.instance;
-  observations[i] = s.observations;
-  refine_count[i] = s.refine_count;
-  refine_frames[i] = s.refine_frames;
-  label_votes[i] = s.label_votes;
-  alive[i] = 1;
+  writeValues(i, s);
   fileNew(i, cellOf(s.position, static_cast<float>(config_.cell_size)), s.last_update);
   ++alive_count_;
   return i;
@@ -183,21 +170,7 @@ std::size_t SurfelMap::addRows(const std::vector<std::vector<Surfel>>& rows) {
     const std::vector<Surfel>& row = rows[static_cast<std::size_t>(r)];
     for (std::size_t j = 0, g = start[static_cast<std::size_t>(r)]; j < row.size() && g < n; ++j, ++g) {
       const Surfel& s = row[j];
-      const std::uint32_t i = slot[g];
-      position[i] = s.position;
-      normal[i] = s.normal;
-      colour[i] = s.colour;
-      confidence[i] = s.confidence;
-      radius[i] = s.radius;
-      p_object[i] = s.p_object;
-      init_time[i] = s.init_time;
-      last_update[i] = s.last_update;
-      instance[i] = s.instance;
-      observations[i] = s.observations;
-      refine_count[i] = s.refine_count;
-      refine_frames[i] = s.refine_frames;
-      label_votes[i] = s.label_votes;
-      alive[i] = 1;
+      writeValues(slot[g], s);
       key[g] = cellOf(s.position, cell_size);
     }
   }
@@ -214,6 +187,23 @@ std::size_t SurfelMap::addRows(const std::vector<std::vector<Surfel>>& rows) {
   }
   alive_count_ += n;
   return n;
+}
+
+void SurfelMap::writeValues(std::uint32_t i, const Surfel& s) {
+  position[i] = s.position;
+  normal[i] = s.normal;
+  colour[i] = s.colour;
+  confidence[i] = s.confidence;
+  radius[i] = s.radius;
+  p_object[i] = s.p_object;
+  init_time[i] = s.init_time;
+  last_update[i] = s.last_update;
+  instance[i] = s.instance;
+  observations[i] = s.observations;
+  refine_count[i] = s.refine_count;
+  refine_frames[i] = s.refine_frames;
+  label_votes[i] = s.label_votes;
+  alive[i] = 1;
 }
 
 void SurfelMap::fileNew(std::uint32_t i, CellKey key, std::int32_t last_update_time) {

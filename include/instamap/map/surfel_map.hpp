@@ -182,6 +182,8 @@ public:
 
 private:
   void unlinkFromCell(std::size_t i);
+  /// Writes s's values into slot i and marks it alive (add(), addRows()).
+  void writeValues(std::uint32_t i, const Surfel& s);
   /// Files the new surfel i (values written) in cell `key` and in the
   /// unstable bucket of its last update, as add() does.
   void fileNew(std::uint32_t i, CellKey key, std::int32_t last_update_time);
