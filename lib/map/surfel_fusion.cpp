@@ -289,9 +289,7 @@ FusionStats SurfelFusion::fuse(SurfelMap& map, const preprocess::FramePyramid& f
       if (o != kNoOwner) owners_[k++] = static_cast<std::uint64_t>(index_px[q]) << 32 | (o & 0xFFFFFFFFu);
     }
   }
-  int slot_bits = 1;
-  while (slot_bits < 32 && (std::size_t{1} << slot_bits) < map.slots()) ++slot_bits;
-  util::radixSort(owners_, 32, slot_bits, owners_tmp_);
+  util::radixSort(owners_, 32, util::bitsFor(map.slots()), owners_tmp_);
   const std::uint64_t* owners = owners_.data();
   const auto n_owners = static_cast<std::ptrdiff_t>(owners_.size());
   // Ahead of the hardware's own fetching, which follows each array alone.

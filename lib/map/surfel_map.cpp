@@ -565,12 +565,7 @@ std::size_t SurfelMap::reorderRange(std::size_t first, std::size_t count, std::v
   }
   std::sort(codes.begin(), codes.end());
   codes.erase(std::unique(codes.begin(), codes.end()), codes.end());
-  const auto bitsFor = [](std::size_t values) {  // bits that hold 0 .. values - 1
-    int b = 0;
-    while (b < 64 && (std::size_t{1} << b) < values) ++b;
-    return b;
-  };
-  const int slot_bits = bitsFor(n), key_bits = bitsFor(codes.size()) + 9 + slot_bits;
+  const int slot_bits = util::bitsFor(n), key_bits = util::bitsFor(codes.size()) + 9 + slot_bits;
   std::vector<std::uint64_t> packed(keys.size());
   if (key_bits <= 64) {
     std::uint64_t rank = 0;

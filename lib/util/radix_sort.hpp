@@ -1,9 +1,17 @@
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <vector>
 
 namespace instamap::util {
+
+/// Bits that hold the values 0 .. values - 1 (0 for at most one value).
+inline int bitsFor(std::size_t values) {
+  int b = 0;
+  while (b < 64 && (std::size_t{1} << b) < values) ++b;
+  return b;
+}
 
 /// Sorts 64-bit keys by their bits [first_bit, first_bit + bits), stably
 /// (keys equal there keep their order): least significant digit first, 11

@@ -158,8 +158,8 @@ private:
   mutable std::vector<int> merged_;              // per pixel: index-map pixel of a surfel merged into a stable one, -1 none
   mutable std::vector<std::size_t> row_owners_;      // pass 2: owners before each row (prefix sums), H + 1
   mutable std::vector<std::uint64_t> owners_, owners_tmp_;  // pass 2: owners as slot << 32 | pixel, sorted by slot
-  mutable std::vector<std::vector<Surfel>> new_surfels_;
-  mutable std::vector<std::vector<std::uint64_t>> events_;  // per row: pass 4's removals and re-filings, slot << 2 | kind  // per row: pass 3's new surfels, in pixel order
+  mutable std::vector<std::vector<Surfel>> new_surfels_;  // per row: pass 3's new surfels, in pixel order
+  mutable std::vector<std::vector<std::uint64_t>> events_;  // per row: pass 4's removals and re-filings, slot << 2 | kind
   mutable std::vector<float> alpha_;                // per pixel: measurementConfidence
   mutable std::array<float, 5> alpha_key_{};        // what alpha_ was computed for: width, height, cx, cy, sigma
   // Per index-map pixel: packed (distance, pixel) of the pixel that owns the
