@@ -5,12 +5,13 @@
 
 #include <algorithm>
 #include <array>
-#ifdef __GLIBC__
-#include <malloc.h>
-
 #include <cmath>
 #include <numeric>
+#ifdef __GLIBC__
+#include <malloc.h>
 #endif
+
+#include <opencv2/imgproc.hpp>
 
 #include "instamap/loop/deformation_graph.hpp"
 #include "instamap/map/splat_renderer.hpp"
@@ -203,26 +204,60 @@ void BM_RgbWeightFeatures(benchmark::State& state) {
 }
 BENCHMARK(BM_RgbWeightFeatures)->Unit(benchmark::kMillisecond);
 
-/// Association, per-pixel semantics and boundary refinement for the frame's
-/// simulated detections (the semantic work a frame adds besides fusion).
+/// The semantic work a frame adds besides fusion, for the frame's simulated
+/// detections: its depth edges (mask_depth_gate), association, per-pixel
+/// semantics and boundary refinement. Arg simd: the SIMD rows of the depth
+/// edges and of the masks' per-pixel maximum (0: their scalar references;
+/// the label map, the overlap counts and the refinement have no SIMD path).
 void BM_Semantics(benchmark::State& state) {
   auto& f = fixture();
+  const bool simd = state.range(0) != 0;
   const synth::Scene scene = synth::makeDefaultScene();
   const auto det = synth::simulateDetections(f.raw.labels, scene.instance_class, scene.classes, {}, 3);
   const auto index = f.renderer.renderPoints(f.surfels, f.pose, map::SurfelFilter::Active, 11);
-  const semantics::InstanceFusion fusion;
+  semantics::InstanceFusionConfig fc;
+  fc.simd = simd;
+  semantics::MaskDepthGateConfig gc;
+  gc.simd = simd;
+  const semantics::InstanceFusion fusion(fc);
   const semantics::BoundaryRefiner refiner;
   for (auto _ : state) {
     state.PauseTiming();
     map::SurfelMap copy = f.surfels;
     semantics::InstanceTable table;
     state.ResumeTiming();
+    benchmark::DoNotOptimize(semantics::recordDepthEdges(f.raw.depth, 5000.0, f.frame.filtered_depth, gc).pixels());
     const auto r = fusion.apply(det, semantics::labelIndexMap(copy, index), 11, table);
     benchmark::DoNotOptimize(refiner.apply(copy, index, r.pixels));
   }
   state.counters["detections"] = static_cast<double>(det.instances.size());
 }
-BENCHMARK(BM_Semantics)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Semantics)->Arg(0)->Arg(1)->ArgName("simd")->Unit(benchmark::kMillisecond);
+
+/// The frame's per-pixel semantics from its simulated detections' masks
+/// (pixelSemantics: the largest mask byte and its instance per pixel). Arg
+/// simd: the SIMD rows (0: the scalar reference).
+void BM_PixelSemantics(benchmark::State& state) {
+  auto& f = fixture();
+  const synth::Scene scene = synth::makeDefaultScene();
+  const auto det = synth::simulateDetections(f.raw.labels, scene.instance_class, scene.classes, {}, 3);
+  std::vector<cv::Mat> masks;
+  std::vector<int> ids;
+  for (const auto& d : det.instances) {
+    masks.push_back(d.mask);
+    ids.push_back(static_cast<int>(ids.size()) + 1);
+  }
+  std::vector<cv::Rect> boxes;
+  for (const cv::Mat& m : masks) boxes.push_back(cv::boundingRect(m));
+  std::size_t pixels = 0;
+  for (const cv::Rect& b : boxes) pixels += static_cast<std::size_t>(b.area());
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(
+        semantics::pixelSemantics(masks, ids, 0.5, f.raw.labels.size(), &boxes, state.range(0) != 0).instance.data);
+  }
+  state.counters["box_pixels"] = static_cast<double>(pixels);
+}
+BENCHMARK(BM_PixelSemantics)->Arg(0)->Arg(1)->ArgName("simd")->Unit(benchmark::kMillisecond);
 
 /// One label-island pass (semantics.islands) over the fixture's map with
 /// every surfel confirmed and labelled with the object its centre projects
@@ -263,14 +298,16 @@ BENCHMARK(BM_LabelIslands)->Unit(benchmark::kMillisecond);
 void BM_MaskDepthEdges(benchmark::State& state) {
   auto& f = fixture();
   semantics::DepthEdges e;
+  semantics::MaskDepthGateConfig gc;
+  gc.simd = state.range(0) != 0;
   for (auto _ : state) {
-    e = semantics::recordDepthEdges(f.raw.depth, 5000.0, f.frame.filtered_depth, {});
+    e = semantics::recordDepthEdges(f.raw.depth, 5000.0, f.frame.filtered_depth, gc);
     benchmark::DoNotOptimize(e.depth.data());
   }
   state.counters["recorded_share"] = static_cast<double>(e.pixels()) / static_cast<double>(f.raw.depth.total());
   state.counters["bytes"] = static_cast<double>(e.bytes());
 }
-BENCHMARK(BM_MaskDepthEdges)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_MaskDepthEdges)->Arg(0)->Arg(1)->ArgName("simd")->Unit(benchmark::kMillisecond);
 
 void BM_MaskDepthGate(benchmark::State& state) {
   auto& f = fixture();

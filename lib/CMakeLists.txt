@@ -80,6 +80,7 @@ add_library(instamap
   map/splat_simd.cpp
   map/point_projection_simd.cpp
   loop/node_binding_simd.cpp
+  semantics/semantic_simd.cpp
   report/map_views.cpp
   report/view_page.cpp
   loop/fern_database.cpp
@@ -111,7 +112,7 @@ target_link_libraries(instamap
 set_source_files_properties(tracking/rgb_weight.cpp PROPERTIES COMPILE_DEFINITIONS INSTAMAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 set_source_files_properties(${CMAKE_CURRENT_BINARY_DIR}/view_assets.cpp PROPERTIES INCLUDE_DIRECTORIES ${CMAKE_CURRENT_SOURCE_DIR}/report)
 set_source_files_properties(eval/reconstruction_error.cpp PROPERTIES COMPILE_OPTIONS "-Wno-array-bounds")
-# The SIMD splat, point projection, association, pyramid maps and node search compute exactly what their scalar
+# The SIMD splat, point projection, association, pyramid maps, node search and depth-edge seeds compute exactly what their scalar
 # references compute, operation by operation; without contraction of a
 # multiply and an add into one FMA (which the AVX2/AVX-512 variants and
 # -march=native builds would otherwise do), both give the same bits on every
@@ -119,6 +120,7 @@ set_source_files_properties(eval/reconstruction_error.cpp PROPERTIES COMPILE_OPT
 set_source_files_properties(map/splat_simd.cpp map/point_projection_simd.cpp map/fusion_association_simd.cpp map/splat_renderer.cpp
                             map/surfel_fusion.cpp preprocess/pyramid_simd.cpp preprocess/frame_preprocessor.cpp
                             loop/node_binding_simd.cpp loop/deformation_graph.cpp
+                            semantics/semantic_simd.cpp semantics/mask_depth_gate.cpp
                             PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
 set_target_properties(instamap PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
 # The fuzz targets (tests/fuzz) link only the parsers of outside input and

@@ -50,7 +50,8 @@ target_link_libraries(test_tracking PRIVATE hwy::hwy)  # runs the SIMD kernels o
 instamap_test(test_semantics LABELS unit SOURCES
   semantics/instance_association_test.cpp semantics/instance_table_test.cpp semantics/instance_extent_test.cpp semantics/geometric_outline_test.cpp semantics/instance_fusion_test.cpp
   semantics/boundary_refinement_test.cpp semantics/segmenter_test.cpp semantics/instance_export_test.cpp
-  semantics/label_islands_test.cpp semantics/mask_depth_gate_test.cpp)
+  semantics/label_islands_test.cpp semantics/mask_depth_gate_test.cpp semantics/semantic_simd_test.cpp)
+target_link_libraries(test_semantics PRIVATE hwy::hwy)  # runs the SIMD kernels on every target
 instamap_test(test_pipeline LABELS unit SOURCES pipeline/mapper_test.cpp)
 # The mapper's tests once more on the scalar reference kernels (INSTAMAP_SIMD=scalar, util/simd.hpp).
 add_test(NAME simd.scalar_reference_mapper COMMAND test_pipeline)

@@ -136,6 +136,7 @@ void visitAll(Visitor& v, MapperConfig& c) {
           "p_o ignores frames that did not detect the surfel's instance at all (false = the paper's average)");
   v.field("skip_missed_after", a.skip_missed_after,
           "... once the instance has this many observations (before: misses count, so false positives fade)", {1, 1e6});
+  v.field("simd", a.simd, "SIMD per-pixel maximum of the detections' masks (false: the scalar reference)");
   v.field("outline", a.outline.enabled,
           "move each mask's outline to the geometry: cut where its core cannot reach over a continuous surface, "
           "grow up to outline_grow_px beyond it where it can");
@@ -172,6 +173,7 @@ void visitAll(Visitor& v, MapperConfig& c) {
           "frames keep their depth within mask_gate_radius_px of a hole or of a bend of 1/z of more than this many sigma "
           "(second difference, in depth units, on the filtered depth)",
           {0, 100, true});
+  v.field("mask_gate_simd", mg.simd, "SIMD inverse depth and edge seeds of the frames' depth edges (false: the scalar reference)");
   v.field("min_observations", c.semantics.min_observations, "instances detected in fewer frames are left out of the outputs (false positives)", {1, 1e6});
   auto& b = c.semantics.refinement;
   v.field("refine", b.enabled, "boundary refinement on (--no-refine turns it off)");

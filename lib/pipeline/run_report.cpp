@@ -258,6 +258,8 @@ json::Value RunReport::toJson(const Mapper& mapper, bool interrupted) const {
   simd.set("fusion_association", mapper.config().fusion.simd && simd::enabled());
   simd.set("splat", mapper.config().render.simd && simd::enabled());
   simd.set("point_projection", mapper.config().render.simd && simd::enabled());
+  simd.set("pixel_semantics", mapper.config().semantics.association.simd && simd::enabled());
+  simd.set("depth_edges", mapper.config().semantics.mask_gate.simd && simd::enabled());
   j.set("simd", simd);
   j.set("rgb_weight", mapper.rgbWeight().describe());
   j.set("config", configToJson(mapper.config()));

@@ -8,6 +8,8 @@
 #include <opencv2/imgproc.hpp>
 
 #include "instamap/semantics/instance_association.hpp"
+#include "instamap/util/simd.hpp"
+#include "semantic_kernel.hpp"
 
 namespace instamap::semantics {
 
@@ -23,25 +25,31 @@ cv::Mat labelIndexMap(const map::SurfelMap& map, const map::RenderedModel& index
 }
 
 map::PixelSemantics pixelSemantics(const std::vector<cv::Mat>& soft_masks, const std::vector<int>& ids,
-                                   double mask_threshold, cv::Size size, const std::vector<cv::Rect>* boxes) {
+                                   double mask_threshold, cv::Size size, const std::vector<cv::Rect>* boxes, bool simd) {
   cv::Mat best = cv::Mat::zeros(size, CV_8UC1);
   map::PixelSemantics s;
   s.instance = cv::Mat::zeros(size, CV_32S);
-  const double cut = maskByteCut(mask_threshold);
-  cv::Mat more, above;
+  // A byte exceeds the cut (maskByteAbove) when it exceeds the cut's integer part.
+  const int cut = static_cast<int>(std::clamp(maskByteCut(mask_threshold), -1.0, 255.0));
+  const bool vectorised = simd && simd::enabled();
   for (std::size_t k = 0; k < soft_masks.size(); ++k) {
+    CV_Assert(soft_masks[k].type() == CV_8UC1 && soft_masks[k].size() == size);
     // Only the mask's non-zero box can change anything (0 never wins or exceeds the cut).
     const cv::Rect box = boxes ? (*boxes)[k] : cv::boundingRect(soft_masks[k]);
     if (box.empty()) continue;
-    const cv::Mat m = soft_masks[k](box);
-    cv::Mat b = best(box);
-    if (ids[k] != 0) {
-      cv::compare(m, b, more, cv::CMP_GT);
-      cv::threshold(m, above, cut, 255, cv::THRESH_BINARY);
-      cv::bitwise_and(more, above, more);
-      s.instance(box).setTo(ids[k], more);
+    for (int v = box.y; v < box.y + box.height; ++v) {
+      const std::uint8_t* m = soft_masks[k].ptr<std::uint8_t>(v) + box.x;
+      std::uint8_t* b = best.ptr<std::uint8_t>(v) + box.x;
+      std::int32_t* inst = s.instance.ptr<std::int32_t>(v) + box.x;
+      if (vectorised) {
+        detail::maskMaxRowSimd(m, box.width, ids[k], cut, b, inst);
+        continue;
+      }
+      for (int u = 0; u < box.width; ++u) {
+        if (ids[k] != 0 && m[u] > cut && m[u] > b[u]) inst[u] = ids[k];
+        if (m[u] > b[u]) b[u] = m[u];
+      }
     }
-    cv::max(b, m, b);
   }
   best.convertTo(s.p_object, CV_32F, 1.0 / 255.0);
   return s;
@@ -150,7 +158,7 @@ InstanceFusionResult InstanceFusion::apply(const FrameSegmentation& seg, const c
   }
   std::vector<int> ids;
   for (std::size_t k : soft_of) ids.push_back(r.instance_of[k]);
-  r.pixels = pixelSemantics(soft, ids, config_.mask_threshold, rendered.size(), &soft_box);
+  r.pixels = pixelSemantics(soft, ids, config_.mask_threshold, rendered.size(), &soft_box, config_.simd);
   if (config_.skip_missed_frames) {
     r.pixels.detected = detectedInstances(r.instance_of, table, config_.skip_missed_after);
   }

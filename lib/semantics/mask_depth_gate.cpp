@@ -5,6 +5,10 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include "instamap/util/simd.hpp"
+#include "../preprocess/bilateral_kernel.hpp"
+#include "semantic_kernel.hpp"
+
 namespace instamap::semantics {
 namespace {
 
@@ -22,21 +26,21 @@ std::vector<std::pair<int, int>> offsetsByDistance(int r) {
 
 }  // namespace
 
-DepthEdges recordDepthEdges(const cv::Mat& depth, double units_per_metre, const cv::Mat& smooth,
-                            const MaskDepthGateConfig& config) {
-  CV_Assert(depth.type() == CV_16U && smooth.type() == CV_32F && depth.size() == smooth.size() && units_per_metre > 0.0);
-  DepthEdges e;
-  e.width = depth.cols;
-  e.height = depth.rows;
-  e.metres_per_unit = static_cast<float>(1.0 / units_per_metre);
-  const int W = depth.cols, H = depth.rows;
-  const auto k = static_cast<float>(config.edge_sigmas);
+cv::Mat depthEdgeSeeds(const cv::Mat& smooth, double edge_sigmas, bool simd) {
+  CV_Assert(smooth.type() == CV_32F);
+  const int W = smooth.cols, H = smooth.rows;
+  const auto k = static_cast<float>(edge_sigmas);
+  const bool vectorised = simd && simd::enabled();
   // Inverse depth, 0 where there is none.
   cv::Mat inv(H, W, CV_32F);
 #pragma omp parallel for schedule(static)
   for (int v = 0; v < H; ++v) {
     const float* z = smooth.ptr<float>(v);
     float* w = inv.ptr<float>(v);
+    if (vectorised) {
+      preprocess::detail::inverseDepthSimd(z, W, w);
+      continue;
+    }
     for (int u = 0; u < W; ++u) w[u] = z[u] > 0.0f ? 1.0f / z[u] : 0.0f;
   }
   // Seeds: where 1/z bends, or beside a hole at least two pixels wide.
@@ -51,7 +55,11 @@ DepthEdges recordDepthEdges(const cv::Mat& depth, double units_per_metre, const 
     const float* z = smooth.ptr<float>(v);
     std::uint8_t* s = seed.ptr<std::uint8_t>(v);
     const bool inner_v = v >= 2 && v < H - 2;
+    // The lanes decide the inner pixels whose four neighbours are measured;
+    // the loop below takes the rest (kSeedUndecided, the borders, the tail).
+    const int lanes = vectorised && inner_v ? detail::depthEdgeSeedRowSimd(row[1], w, row[3], z, W, k, s) : 0;
     for (int u = 0; u < W; ++u) {
+      if (u >= 2 && u < 2 + lanes && s[u] != detail::kSeedUndecided) continue;
       if (!(w[u] > 0.0f)) continue;
       const float limit = k * axialDepthSigma<float>(z[u]) * w[u] * w[u];
       const bool inner = inner_v && u >= 2 && u < W - 2;
@@ -94,6 +102,18 @@ DepthEdges recordDepthEdges(const cv::Mat& depth, double units_per_metre, const 
       s[u] = edge ? 1 : 0;
     }
   }
+  return seed;
+}
+
+DepthEdges recordDepthEdges(const cv::Mat& depth, double units_per_metre, const cv::Mat& smooth,
+                            const MaskDepthGateConfig& config) {
+  CV_Assert(depth.type() == CV_16U && smooth.type() == CV_32F && depth.size() == smooth.size() && units_per_metre > 0.0);
+  DepthEdges e;
+  e.width = depth.cols;
+  e.height = depth.rows;
+  e.metres_per_unit = static_cast<float>(1.0 / units_per_metre);
+  const int W = depth.cols, H = depth.rows;
+  const cv::Mat seed = depthEdgeSeeds(smooth, config.edge_sigmas, config.simd);
   const int r = std::max(1, config.radius_px);
   cv::Mat near_edge;
   cv::dilate(seed, near_edge, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * r + 1, 2 * r + 1)));

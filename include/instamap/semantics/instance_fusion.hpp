@@ -37,6 +37,9 @@ struct InstanceFusionConfig {
   int skip_missed_after = 3;
   ExtentConfig extent;
   GeometricOutlineConfig outline;  ///< mask outlines moved to depth edges and creases before they label pixels
+  /// The masks' per-pixel maximum (pixelSemantics) in SIMD lanes (false: the
+  /// scalar reference; the same pixels either way).
+  bool simd = true;
 };
 
 struct InstanceFusionResult {
@@ -54,10 +57,11 @@ cv::Mat labelIndexMap(const map::SurfelMap& map, const map::RenderedModel& index
 /// p_object = max over detections of p (0 outside every mask); instance =
 /// id of the most probable mask among those above the threshold. `boxes`,
 /// when the caller has them, are the masks' non-zero bounding boxes (else
-/// computed here): only they are visited.
+/// computed here): only they are visited. `simd` false: the scalar
+/// reference rows (semantic_kernel.hpp), the same pixels.
 map::PixelSemantics pixelSemantics(const std::vector<cv::Mat>& soft_masks, const std::vector<int>& ids,
                                    double mask_threshold, cv::Size size,
-                                   const std::vector<cv::Rect>* boxes = nullptr);
+                                   const std::vector<cv::Rect>* boxes = nullptr, bool simd = true);
 
 /// PixelSemantics::detected for these per-detection instance ids (0 = none),
 /// sized for the table's ids; never empty. Instances with fewer than

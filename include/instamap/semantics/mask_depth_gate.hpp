@@ -40,6 +40,9 @@ struct MaskDepthGateConfig {
   /// table seen at a grazing angle is no edge; on the bilateral-filtered
   /// depth, noise passes it less than once in 10^4 tests.
   double edge_sigmas = 6.0;
+  /// The depth edges' inverse depth and seeds in SIMD lanes (false: the
+  /// scalar reference; the same edges either way).
+  bool simd = true;
 };
 
 using instamap::axialDepthSigma;  // core/depth_noise.hpp
@@ -78,6 +81,14 @@ struct DepthEdges {
 /// `depth`'s values.
 DepthEdges recordDepthEdges(const cv::Mat& depth, double units_per_metre, const cv::Mat& smooth,
                             const MaskDepthGateConfig& config);
+
+/// The depth-edge seeds that recordDepthEdges widens by radius_px (CV_8U,
+/// 1 = seed): pixels of `smooth` (CV_32F metres, 0 = none) with depth where
+/// 1/z bends by more than edge_sigmas (see MaskDepthGateConfig) along the
+/// row or the column, or beside a hole at least two pixels wide (holes of one
+/// pixel are bridged). `simd`: the lanes decide the inner pixels whose four
+/// neighbours are measured (false: the scalar reference; the same seeds).
+cv::Mat depthEdgeSeeds(const cv::Mat& smooth, double edge_sigmas, bool simd = true);
 
 /// Relabels `mask` (CV_16U, rendered with `rendered_depth`, CV_32F, 0 =
 /// empty) at the recorded pixels where the rendered surface is not the one
