@@ -10,7 +10,8 @@ namespace instamap::cli {
 
 int cmdSynth(const ArgList& argv) {
   std::string out, noise = "kinect", stretches, detector = "under", path = "orbit";
-  double start_angle = synth::CameraPathConfig{}.start_angle, calibration_error = 0.0;
+  double start_angle = synth::CameraPathConfig{}.start_angle, calibration_error = 0.0, colour_baseline = 0.0,
+         colour_focal_scale = 1.0;
   int frames = 300, seed = 1, width = 640, height = 480;
   Args a("synth", "Render the built-in furnished room along a hand-held camera path as a TUM RGB-D\n"
                   "sequence with ground-truth poses, instance labels, object models and simulated\n"
@@ -30,6 +31,10 @@ int cmdSynth(const ArgList& argv) {
               "(the first views leave the view until the turn returns: drift builds up along it)", &path)
       .option("--calibration-error", "F", "relative error of the focal lengths written into camera.txt (images use\n"
               "the true ones), e.g. 0.01: a miscalibrated camera, so that tracking drifts", &calibration_error)
+      .option("--colour-baseline", "B", "metres between the depth camera and a colour camera to its right: colour not\n"
+              "registered to depth, as a raw Kinect v1's (e.g. 0.025); the detector sees the colour view", &colour_baseline)
+      .option("--colour-focal-scale", "S", "the colour camera's focal lengths relative to the depth camera's (camera.txt\n"
+              "keeps the depth camera's): unregistered colour of another field of view (Kinect v1: 0.9)", &colour_focal_scale)
       .option("--detector", "under|bleed|coarse",
               "error model of the simulated predictions: under-segmenting soft masks, masks bleeding 3 px\n"
               "outwards, or Mask R-CNN-like 28x28 masks upsampled to the box", &detector);
@@ -53,6 +58,10 @@ int cmdSynth(const ArgList& argv) {
   }
   if (!(calibration_error >= -0.5 && calibration_error <= 0.5)) throw UsageError("--calibration-error: must be in [-0.5, 0.5]");
   cfg.calibration_error = calibration_error;
+  if (!(colour_baseline >= -0.2 && colour_baseline <= 0.2)) throw UsageError("--colour-baseline: must be in [-0.2, 0.2] metres");
+  cfg.colour_baseline = colour_baseline;
+  if (!(colour_focal_scale >= 0.5 && colour_focal_scale <= 2.0)) throw UsageError("--colour-focal-scale: must be in [0.5, 2]");
+  cfg.colour_focal_scale = colour_focal_scale;
   try {
     cfg.detector = synth::detectorModel(detector);
   } catch (const std::invalid_argument& e) {

@@ -48,6 +48,12 @@ SynthSummary writeSyntheticSequence(const fs::path& out, const SynthConfig& cfg)
                      " is outside " + std::to_string(kMinImageSide) + ".." + std::to_string(kMaxImageSide) +
                      " pixels per side");
   }
+  if (!(cfg.colour_baseline >= -0.2 && cfg.colour_baseline <= 0.2)) {
+    throw InputError("synthetic colour baseline " + std::to_string(cfg.colour_baseline) + " m is outside [-0.2, 0.2]");
+  }
+  if (!(cfg.colour_focal_scale >= 0.5 && cfg.colour_focal_scale <= 2.0)) {
+    throw InputError("synthetic colour focal scale " + std::to_string(cfg.colour_focal_scale) + " is outside [0.5, 2]");
+  }
   // A new or empty folder only: a sequence is never written over anything.
   io::OutputFolder folder = io::OutputFolder::prepare(out, io::sequenceLayout(), {}, false);
   const auto t0 = std::chrono::steady_clock::now();
@@ -76,6 +82,17 @@ SynthSummary writeSyntheticSequence(const fs::path& out, const SynthConfig& cfg)
     try {
       const auto idx = static_cast<std::size_t>(i);
       RenderedFrame f = render(scene, poses[idx], rc, mixSeed(cfg.seed, static_cast<std::uint64_t>(i), 1));
+      cv::Mat detector_labels = f.labels;
+      if (cfg.colour_baseline != 0.0 || cfg.colour_focal_scale != 1.0) {
+        // The colour camera's own view (unregistered colour); the same noise seed.
+        const Pose colour_pose = poses[idx] * Eigen::Translation3d(cfg.colour_baseline, 0.0, 0.0);
+        RenderConfig crc = rc;
+        crc.K.fx *= cfg.colour_focal_scale;
+        crc.K.fy *= cfg.colour_focal_scale;
+        const RenderedFrame c = render(scene, colour_pose, crc, mixSeed(cfg.seed, static_cast<std::uint64_t>(i), 1));
+        f.rgb = c.rgb;
+        detector_labels = c.labels;
+      }
       applyStretch(f.rgb, plan[idx], mixSeed(cfg.seed, static_cast<std::uint64_t>(i), 3));
       const std::string& stem = stamps[idx];
       writePng(out / "rgb" / (stem + ".png"), f.rgb);
@@ -83,7 +100,7 @@ SynthSummary writeSyntheticSequence(const fs::path& out, const SynthConfig& cfg)
       writePng(out / "labels" / (stem + ".png"), f.labels);
       if (cfg.write_predictions) {
         const io::FramePredictions fp = simulateDetections(
-            f.labels, scene.instance_class, scene.classes, cfg.detector, mixSeed(cfg.seed, static_cast<std::uint64_t>(i), 2));
+            detector_labels, scene.instance_class, scene.classes, cfg.detector, mixSeed(cfg.seed, static_cast<std::uint64_t>(i), 2));
         io::writePredictions(out / "predictions", stem, fp);
         detections[idx] = static_cast<int>(fp.instances.size());
       }

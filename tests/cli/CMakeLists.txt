@@ -66,6 +66,8 @@ cli_test(synth_loop EXIT 0 STDOUT "path loop" SETUP synth_loop
          CMD synth ${W}/loopseq --path loop --frames 6 --width 96 --height 72 --calibration-error 0.02)
 cli_test(synth_bad_path EXIT 2 STDERR "--path: expected orbit, loop or room, got 'spiral'" CMD synth ${W}/x --path spiral)
 cli_test(synth_bad_calibration EXIT 2 STDERR "--calibration-error: must be in \\[-0.5, 0.5\\]" CMD synth ${W}/x --calibration-error 2)
+cli_test(synth_bad_colour_scale EXIT 2 STDERR "--colour-focal-scale: must be in \\[0.5, 2\\]" CMD synth ${W}/x --colour-focal-scale 3)
+cli_test(synth_bad_colour_baseline EXIT 2 STDERR "--colour-baseline: must be in \\[-0.2, 0.2\\] metres" CMD synth ${W}/x --colour-baseline 1)
 cli_test(run_no_loop_closure EXIT 0 STDOUT "frames 6" FIXTURES synth_loop SETUP run_noloop
          CMD run ${W}/loopseq --out ${W}/noloop --no-loop-closure --detections none)
 cli_test(run_print_config EXIT 0 STDOUT "\"tracker\": \\{" CMD run --print-config)

@@ -74,3 +74,31 @@ TEST(SequenceWriter, RejectsBadConfig) {
   EXPECT_THROW(test::makeSmallSequence(tmp / "x", 0), InputError);
   EXPECT_THROW(test::makeSmallSequence(tmp / "y", 2, 8, 8), InputError);
 }
+
+TEST(SequenceWriter, UnregisteredColourComesFromTheColourCamerasOwnView) {
+  // Colour from a camera 25 mm to the right with 0.9x the focal length: only
+  // rgb/ (and the detector, which sees the colour) change; depth, labels/,
+  // the poses and camera.txt stay the depth camera's.
+  test::TempDir tmp;
+  synth::SynthConfig reg = test::smallSynthConfig(2, 96, 72), unreg = reg;
+  unreg.colour_baseline = 0.025;
+  unreg.colour_focal_scale = 0.9;
+  synth::writeSyntheticSequence(tmp / "reg", reg);
+  synth::writeSyntheticSequence(tmp / "unreg", unreg);
+  const auto a = io::Sequence::open(tmp / "reg"), b = io::Sequence::open(tmp / "unreg");
+  EXPECT_EQ(test::readText(tmp / "reg" / "camera.txt"), test::readText(tmp / "unreg" / "camera.txt"));
+  EXPECT_EQ(test::readText(tmp / "reg" / "groundtruth.txt"), test::readText(tmp / "unreg" / "groundtruth.txt"));
+  for (std::size_t i = 0; i < 2; ++i) {
+    const auto fa = a.load(i), fb = b.load(i);
+    EXPECT_EQ(cv::norm(fa.depth, fb.depth, cv::NORM_INF), 0.0);
+    const cv::Mat la = cv::imread((tmp / "reg" / "labels" / (fa.info.stem + ".png")).string(), cv::IMREAD_UNCHANGED);
+    const cv::Mat lb = cv::imread((tmp / "unreg" / "labels" / (fb.info.stem + ".png")).string(), cv::IMREAD_UNCHANGED);
+    EXPECT_EQ(cv::norm(la, lb, cv::NORM_INF), 0.0);
+    cv::Mat diff;
+    cv::absdiff(fa.rgb, fb.rgb, diff);
+    EXPECT_GT(cv::countNonZero(diff.reshape(1) > 40), static_cast<int>(fa.rgb.total() / 20)) << i;  // another view
+  }
+  synth::SynthConfig bad = reg;
+  bad.colour_focal_scale = 0.0;
+  EXPECT_THROW(synth::writeSyntheticSequence(tmp / "bad", bad), InputError);
+}

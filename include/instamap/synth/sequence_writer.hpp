@@ -26,6 +26,19 @@ struct SynthConfig {
   /// are rendered with the true ones): 0.01 makes a tracker using camera.txt
   /// drift as a slightly miscalibrated real camera does. [-0.5, 0.5]
   double calibration_error = 0.0;
+  /// Colour seen from a camera this many metres to the right of the depth
+  /// camera (along its x axis, same orientation and intrinsics), as with a
+  /// Kinect v1 whose depth is not registered to colour (e.g. 7-Scenes): each
+  /// rgb/ image lies off its depth image by a parallax of f b / z pixels. The
+  /// simulated detector sees the colour camera's view, as a detector run on
+  /// the colour image would; depth, labels/ and the ground-truth poses are
+  /// the depth camera's. 0 = registered. [-0.2, 0.2]
+  double colour_baseline = 0.0;
+  /// The colour camera's focal lengths are this times the depth camera's
+  /// (about the same principal point); camera.txt keeps the depth camera's,
+  /// as for a Kinect v1 used unregistered (colour about 525 px, depth 585 px:
+  /// 0.9). 1 = the same. [0.5, 2]
+  double colour_focal_scale = 1.0;
   DetectorSimConfig detector;
   KinectNoiseConfig kinect;
   StretchConfig stretches;      ///< hard photometric stretches (off by default); listed in stretches.txt
