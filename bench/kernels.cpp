@@ -21,6 +21,7 @@
 #include "instamap/synth/camera_path.hpp"
 #include "instamap/synth/renderer.hpp"
 #include "instamap/synth/sequence_writer.hpp"
+#include "instamap/tracking/colour_registration.hpp"
 #include "instamap/tracking/joint_tracker.hpp"
 #include "instamap/tracking/rgb_features.hpp"
 #include "instamap/util/simd.hpp"
@@ -203,6 +204,20 @@ void BM_RgbWeightFeatures(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(tracking::frameFeatures(f.raw.rgb, f.raw.depth));
 }
 BENCHMARK(BM_RgbWeightFeatures)->Unit(benchmark::kMillisecond);
+
+/// The colour registration test of one frame (pipeline.colour_check, every
+/// colour_check_interval frames) at pyramid level 1.
+void BM_ColourRegistration(benchmark::State& state) {
+  auto& f = fixture();
+  const auto& L = f.frame.levels[1];
+  tracking::RegistrationTest t;
+  for (auto _ : state) {
+    t = tracking::registrationTest(L.grad_x, L.grad_y, L.depth, {});
+    benchmark::DoNotOptimize(t.score);
+  }
+  state.counters["quadrants"] = t.quadrants;
+}
+BENCHMARK(BM_ColourRegistration)->Unit(benchmark::kMillisecond);
 
 /// The semantic work a frame adds besides fusion, for the frame's simulated
 /// detections: its depth edges (mask_depth_gate), association, per-pixel

@@ -48,6 +48,7 @@ add_library(instamap
   map/splat_renderer.cpp
   map/surfel_fusion.cpp
   tracking/joint_tracker.cpp
+  tracking/colour_registration.cpp
   tracking/rgb_weight.cpp
   tracking/rgb_features.cpp
   tracking/motion_model.cpp

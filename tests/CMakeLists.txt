@@ -45,7 +45,7 @@ target_link_libraries(test_preprocess PRIVATE hwy::hwy)  # runs the SIMD kernels
 instamap_test(test_map LABELS unit SOURCES map/surfel_map_test.cpp map/splat_renderer_test.cpp map/surfel_fusion_test.cpp map/fusion_association_simd_test.cpp)
 target_link_libraries(test_map PRIVATE hwy::hwy)  # runs the SIMD kernels on every target
 instamap_test(test_tracking LABELS unit SOURCES tracking/residuals_test.cpp tracking/joint_tracker_test.cpp
-  tracking/rgb_weight_test.cpp tracking/simd_kernels_test.cpp tracking/motion_model_test.cpp tracking/free_space_test.cpp learn/logistic_regression_test.cpp)
+  tracking/rgb_weight_test.cpp tracking/simd_kernels_test.cpp tracking/motion_model_test.cpp tracking/free_space_test.cpp tracking/colour_registration_test.cpp learn/logistic_regression_test.cpp)
 target_link_libraries(test_tracking PRIVATE hwy::hwy)  # runs the SIMD kernels on every target
 instamap_test(test_semantics LABELS unit SOURCES
   semantics/instance_association_test.cpp semantics/instance_table_test.cpp semantics/instance_extent_test.cpp semantics/geometric_outline_test.cpp semantics/instance_fusion_test.cpp

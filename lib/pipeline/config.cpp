@@ -119,6 +119,21 @@ void visitAll(Visitor& v, MapperConfig& c) {
   v.field("motion_prior", q.motion_prior,
           "the guess extrapolates the last motion only along directions its data pinned down: shrunk by (A + L)^-1 A, "
           "L this share of the tracker information's mean (0 = plain constant velocity)", {0, 1e6});
+  auto& cc = q.colour_check;
+  v.field("colour_check", cc.enabled,
+          "scale w_rgb down when the colour is not registered to the depth: the colour gradient at depth edges peaks "
+          "away from them (tracking/colour_registration.hpp)");
+  v.field("colour_check_interval", cc.interval, "frames between registration tests", {1, 10000});
+  v.field("colour_check_level", cc.level, "pyramid level tested (0 finest)", {0, 2});
+  v.field("colour_check_search_px", cc.search_px, "offsets searched, pixels of that level", {1, 32});
+  v.field("colour_check_depth_step", cc.depth_step, "a depth edge: neighbours differing by more than this share of the nearer depth", {0, 1, true});
+  v.field("colour_check_min_peak_contrast", cc.min_peak_contrast,
+          "an image quadrant counts when its best offset's mean gradient beats the offsets' mean by this factor", {1, 10});
+  v.field("colour_check_window", cc.window, "tests in the running median", {1, 1000});
+  v.field("colour_check_min_tests", cc.min_tests, "tests before w_rgb changes", {1, 1000});
+  v.field("colour_registered_above", cc.registered_above, "median score at or above this: the full w_rgb", {0, 1, true});
+  v.field("colour_unregistered_below", cc.unregistered_below,
+          "median score at or below this: w_rgb 0 (linear between; must be less than colour_registered_above)", {0, 1});
 
   v.section("semantics");
   auto& a = c.semantics.association;
@@ -426,6 +441,8 @@ void validateConfig(const MapperConfig& config, const std::string& source) {
   need(c.relocalisation.ferns.min_depth < c.relocalisation.ferns.max_depth,
        "relocalisation.fern_min_depth must be less than relocalisation.fern_max_depth");
   need(c.render.near < c.render.far, "render.near must be less than render.far");
+  need(c.pipeline.colour_check.unregistered_below < c.pipeline.colour_check.registered_above,
+       "pipeline.colour_unregistered_below must be less than pipeline.colour_registered_above");
   need(c.semantics.refinement.p_low < c.semantics.refinement.p_high,
        "semantics.refine_p_low must be less than semantics.refine_p_high");
   const auto& it = c.tracker.iterations;

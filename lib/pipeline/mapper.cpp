@@ -38,6 +38,7 @@ Mapper::Mapper(const MapperConfig& config, const CameraModel& camera, int width,
       map_(config.map),
       renderer_(config.render, camera.K, width, height),
       tracker_(config.tracker),
+      colour_check_(config.pipeline.colour_check),
       fusion_(config.fusion),
       rgb_weight_(std::move(rgb_weight)),
       depth_units_per_metre_(camera.depth_units_per_metre),
@@ -70,7 +71,15 @@ FrameResult Mapper::process(const cv::Mat& rgb, const cv::Mat& depth, std::optio
   ctx.rgb = &rgb;
   ctx.depth = &depth;
   ctx.predicted_weight = predicted_weight;
-  r.w_rgb = rgb_weight_->weight(ctx);
+  r.w_rgb_nominal = rgb_weight_->weight(ctx);
+  if (colour_check_.due(frame_)) {
+    // Is the colour registered to the depth? (A property of the sensor: tested every few frames.)
+    const auto& L = frame.levels[static_cast<std::size_t>(std::clamp(colour_check_.config().level, 0, preprocess::kLevels - 1))];
+    const tracking::RegistrationTest t = tracking::registrationTest(L.grad_x, L.grad_y, L.depth, colour_check_.config());
+    if (t.evidence) r.colour_registration = t.score;
+    colour_check_.add(t);
+  }
+  r.w_rgb = r.w_rgb_nominal * colour_check_.factor();
   const auto t1 = Clock::now();
   r.times.preprocess = ms(t0, t1);  // including the weight's image features
 

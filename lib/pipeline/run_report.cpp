@@ -60,6 +60,8 @@ void RunReport::addLoopApplied(const loop::LoopApplied& x) {
 void RunReport::add(const FrameResult& r) {
   times_.push_back(r.times);
   w_rgb_.push_back(r.w_rgb);
+  w_rgb_nominal_.push_back(r.w_rgb_nominal);
+  colour_registration_.push_back(r.colour_registration);
   if (r.lost) lost_.emplace_back(r.index, r.lost_reason);
   if (r.relocalised_after >= 0) relocalisations_.push_back({r.relocalised_after, r.index, r.relocalised_keyframe});
   if (r.time_gap > 0.0) time_gaps_.emplace_back(r.index, r.time_gap);
@@ -131,11 +133,11 @@ double RunReport::totalSeconds() const {
 void RunReport::writeFrameTimes(const std::filesystem::path& csv) const {
   util::AtomicFile file(csv);
   std::ostream& out = file.stream();
-  out << "frame,preprocess_ms,predict_ms,track_ms,fuse_ms,semantics_ms,loop_ms,total_ms,w_rgb\n";
+  out << "frame,preprocess_ms,predict_ms,track_ms,fuse_ms,semantics_ms,loop_ms,total_ms,w_rgb,w_rgb_nominal,colour_registration\n";
   for (std::size_t i = 0; i < times_.size(); ++i) {
     const auto& t = times_[i];
     out << i << ',' << t.preprocess << ',' << t.predict << ',' << t.track << ',' << t.fuse << ',' << t.semantics << ','
-        << t.loop << ',' << t.total << ',' << w_rgb_[i] << '\n';
+        << t.loop << ',' << t.total << ',' << w_rgb_[i] << ',' << w_rgb_nominal_[i] << ',' << colour_registration_[i] << '\n';
   }
   file.commit();
 }
@@ -262,6 +264,14 @@ json::Value RunReport::toJson(const Mapper& mapper, bool interrupted) const {
   simd.set("depth_edges", mapper.config().semantics.mask_gate.simd && simd::enabled());
   j.set("simd", simd);
   j.set("rgb_weight", mapper.rgbWeight().describe());
+  // Whether the colour was found registered to the depth (tracking/colour_registration.hpp).
+  json::Value cc;
+  const tracking::ColourRegistration& check = mapper.colourCheck();
+  cc.set("enabled", check.config().enabled);
+  cc.set("tests", check.tests());
+  cc.set("median_score", check.median());
+  cc.set("factor", check.factor());
+  j.set("colour_check", cc);
   j.set("config", configToJson(mapper.config()));
   return j;
 }

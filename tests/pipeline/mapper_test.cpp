@@ -314,3 +314,40 @@ TEST(RunReport, ALoopClosureRefusedByItsDeferredOptimisationIsReportedAsRefused)
   EXPECT_EQ(list[1].numberAt("error_after_m"), 0.02);
   EXPECT_EQ(list[1].find("applied_at_frame"), nullptr);
 }
+
+TEST(Mapper, TheColourCheckTurnsTheWeightDownForUnregisteredColourOnly) {
+  // The same scene and path twice: colour registered to depth, and colour from
+  // a camera 25 mm aside with 0.9x the focal length (as a raw Kinect v1's).
+  for (const bool registered : {true, false}) {
+    test::TempDir tmp;
+    synth::SynthConfig sc = test::smallSynthConfig(12, 320, 240);
+    if (!registered) {
+      sc.colour_baseline = 0.025;
+      sc.colour_focal_scale = 0.9;
+    }
+    synth::writeSyntheticSequence(tmp / "seq", sc);
+    const auto seq = io::Sequence::open(tmp / "seq");
+    pipeline::MapperConfig cfg;
+    cfg.pipeline.colour_check.interval = 3;
+    pipeline::Mapper mapper(cfg, seq.camera(), 320, 240, std::make_unique<tracking::ConstantRgbWeight>(0.01));
+    std::vector<double> weights;
+    for (std::size_t i = 0; i < seq.size(); ++i) {
+      const auto f = seq.load(i);
+      const auto r = mapper.process(f.rgb, f.depth);
+      ASSERT_FALSE(r.lost) << i;
+      EXPECT_EQ(r.w_rgb_nominal, 0.01);
+      EXPECT_EQ(r.colour_registration >= 0.0, i % 3 == 0) << i;  // tested every third frame
+      weights.push_back(r.w_rgb);
+    }
+    EXPECT_EQ(mapper.colourCheck().tests(), 4u);
+    EXPECT_EQ(weights[5], 0.01);  // full weight until min_tests (3) tests
+    if (registered) {
+      EXPECT_GT(mapper.colourCheck().median(), 0.9);
+      EXPECT_EQ(weights.back(), 0.01);
+    } else {
+      EXPECT_LT(mapper.colourCheck().median(), 0.7);
+      EXPECT_EQ(weights[6], 0.0);  // from the third test on
+      EXPECT_EQ(weights.back(), 0.0);
+    }
+  }
+}

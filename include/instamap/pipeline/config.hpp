@@ -14,6 +14,7 @@
 #include "instamap/semantics/instance_fusion.hpp"
 #include "instamap/semantics/label_islands.hpp"
 #include "instamap/semantics/mask_depth_gate.hpp"
+#include "instamap/tracking/colour_registration.hpp"
 #include "instamap/tracking/joint_tracker.hpp"
 #include "instamap/util/json.hpp"
 
@@ -31,6 +32,9 @@ struct PipelineConfig {
   /// constant velocity), [0, 1e6]. Chosen on the room scans, checked on the
   /// other sequences (docs/benchmarks.md).
   double motion_prior = 0.1;
+  /// w_rgb is scaled down when the colour is found not registered to the
+  /// depth (tracking/colour_registration.hpp).
+  tracking::ColourRegistrationConfig colour_check;
 };
 
 struct SemanticsConfig {

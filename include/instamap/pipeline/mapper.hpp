@@ -16,6 +16,7 @@
 #include "instamap/semantics/boundary_refinement.hpp"
 #include "instamap/semantics/instance_fusion.hpp"
 #include "instamap/semantics/instance_table.hpp"
+#include "instamap/tracking/colour_registration.hpp"
 #include "instamap/tracking/joint_tracker.hpp"
 #include "instamap/tracking/rgb_weight.hpp"
 
@@ -37,7 +38,10 @@ struct FrameResult {
   Pose pose = Pose::Identity();
   bool lost = false;
   std::string lost_reason;
-  double w_rgb = 0.0;
+  double w_rgb = 0.0;          ///< the weight the frame was tracked with: w_rgb_nominal times the colour check's factor
+  double w_rgb_nominal = 0.0;  ///< the weight provider's w_rgb
+  /// The colour registration test's score at this frame (colour_registration.hpp), -1 = not tested.
+  double colour_registration = -1.0;
   tracking::TrackResult track;
   map::FusionStats fusion;
   StageTimes times;
@@ -88,6 +92,7 @@ public:
   const map::SplatRenderer& renderer() const { return renderer_; }
   const MapperConfig& config() const { return config_; }
   const tracking::RgbWeightProvider& rgbWeight() const { return *rgb_weight_; }
+  const tracking::ColourRegistration& colourCheck() const { return colour_check_; }
   int frames() const { return frame_; }
   const Pose& pose() const { return pose_; }
   /// Every processed frame's pose after all loop-closure deformations so far
@@ -131,6 +136,7 @@ private:
   map::SurfelMap map_;
   map::SplatRenderer renderer_;
   tracking::JointTracker tracker_;
+  tracking::ColourRegistration colour_check_;  // scales w_rgb down when colour is not registered to depth
   map::SurfelFusion fusion_;
   std::unique_ptr<tracking::RgbWeightProvider> rgb_weight_;
   double depth_units_per_metre_;

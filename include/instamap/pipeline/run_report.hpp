@@ -34,6 +34,7 @@ public:
 private:
   std::vector<StageTimes> times_;
   std::vector<double> w_rgb_;
+  std::vector<double> w_rgb_nominal_, colour_registration_;  // the provider's weight; the registration score (-1: none)
   std::vector<std::pair<int, std::string>> lost_;
   struct Relocalisation {
     int lost_from = 0, resumed_at = 0, keyframe = -1;
