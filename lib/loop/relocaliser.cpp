@@ -9,19 +9,11 @@
 #include <opencv2/imgproc.hpp>
 
 #include "short_number.hpp"
+#include "../util/median.hpp"
 
 namespace instamap::loop {
 
-namespace {
-
-double median(std::vector<double> v) {
-  if (v.empty()) return 0.0;
-  const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
-  std::nth_element(v.begin(), mid, v.end());
-  return *mid;
-}
-
-}  // namespace
+using util::median;
 
 void TrackingHistory::add(const tracking::TrackResult& r, std::size_t valid_pixels) {
   rmse_.push_back(r.icp_rmse);

@@ -3,14 +3,12 @@
 #include <algorithm>
 #include <vector>
 
+#include "../util/median.hpp"
+
 namespace instamap::loop {
 
 double TimeGapDetector::usualInterval() const {
-  if (intervals_.empty()) return 0.0;
-  std::vector<double> v(intervals_.begin(), intervals_.end());
-  const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
-  std::nth_element(v.begin(), mid, v.end());
-  return *mid;
+  return util::median(std::vector<double>(intervals_.begin(), intervals_.end()));
 }
 
 std::optional<double> TimeGapDetector::observe(double timestamp) {

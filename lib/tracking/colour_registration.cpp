@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "../util/median.hpp"
+
 namespace instamap::tracking {
 
 RegistrationTest registrationTest(const cv::Mat& grad_x, const cv::Mat& grad_y, const cv::Mat& depth,
@@ -89,14 +91,7 @@ void ColourRegistration::add(const RegistrationTest& t) {
   ++tests_;
 }
 
-double ColourRegistration::median() const {
-  if (recent_.empty()) return 1.0;
-  std::vector<double> v = recent_;
-  const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
-  std::nth_element(v.begin(), mid, v.end());
-  if (v.size() % 2 == 1) return *mid;
-  return 0.5 * (*mid + *std::max_element(v.begin(), mid));
-}
+double ColourRegistration::median() const { return recent_.empty() ? 1.0 : util::median(recent_); }
 
 double ColourRegistration::factor() const {
   if (!config_.enabled || tests_ < static_cast<std::size_t>(std::max(1, config_.min_tests))) return 1.0;

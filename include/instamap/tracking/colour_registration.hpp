@@ -74,7 +74,7 @@ public:
   void add(const RegistrationTest& t);
   /// The factor for the next frames' w_rgb (1 before min_tests tests or when disabled).
   double factor() const;
-  double median() const;  ///< 1 before the first test
+  double median() const;  ///< of the window (the upper middle one for an even count); 1 before the first test
   std::size_t tests() const { return tests_; }
   const ColourRegistrationConfig& config() const { return config_; }
 
