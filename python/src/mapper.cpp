@@ -415,6 +415,10 @@ void bindMapper(py::module_& m) {
       .def_readonly("lost", &pipeline::FrameResult::lost, "tracking failed: the pose is the prediction")
       .def_readonly("lost_reason", &pipeline::FrameResult::lost_reason)
       .def_readonly("w_rgb", &pipeline::FrameResult::w_rgb, "photometric weight used")
+      .def_readonly("w_rgb_nominal", &pipeline::FrameResult::w_rgb_nominal,
+                    "the weight provider's w_rgb, before the colour check's factor (pipeline.colour_check)")
+      .def_readonly("colour_registration", &pipeline::FrameResult::colour_registration,
+                    "the colour registration test's score at this frame (1 = registered), -1 = not tested")
       .def_property_readonly("times", [](const pipeline::FrameResult& r) { return resultTimes(r.times); },
                              "per-stage times in ms: preprocess, predict, track, fuse, semantics, loop, total")
       .def_readonly("keyframe", &pipeline::FrameResult::keyframe, "id of the keyframe this frame became, -1 = none")

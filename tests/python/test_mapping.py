@@ -40,10 +40,15 @@ def read_predictions(seq_dir, stem, as_float):
 def test_geometry_only_trajectory_is_byte_identical(cli, seq_dir, seq, tmp_path):
     cli_run(cli, seq_dir, tmp_path / "cli", "--detections", "none")
     m = instamap.Mapper(seq.camera, *seq.size, semantic=False)
-    for f in seq:
+    for i, f in enumerate(seq):
         r = m.process_frame(f)
         assert not r.lost
         assert r.pose.shape == (4, 4) and r.pose.dtype == np.float64
+        # The colour check tests every 10th frame and changes nothing before its third test.
+        if i % 10 != 0:
+            assert r.colour_registration == -1.0
+        if i < 20:
+            assert r.w_rgb == r.w_rgb_nominal
     m.save(tmp_path / "py")
     same_files(tmp_path / "cli", tmp_path / "py", ["trajectory.txt", "map.ply"])
     assert m.frames == len(seq)
