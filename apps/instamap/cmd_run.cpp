@@ -101,7 +101,8 @@ int cmdRun(const ArgList& argv) {
       .option("--threads", "N", "OpenMP threads (0 = all cores)", &threads)
       .option("--rgb-weight", "const:W|predictions|learned[:FILE]",
               "photometric weight: constant (default pipeline.rgb_weight), the predictions' \"weight\" times\n"
-              "pipeline.rgb_weight, or a learned model (default: the shipped models/rgb_weight.json)", &rgb_weight)
+              "pipeline.rgb_weight, or a learned model (default: the shipped models/rgb_weight.json); scaled\n"
+              "to 0 where colour is found not registered to depth (pipeline.colour_check)", &rgb_weight)
       .option("--predictions", "DIR", "predictions folder (default SEQUENCE/predictions)", &predictions)
       .option("--detections", "predictions|simulated|none",
               "instance detections: the predictions folder (default when it exists), the simulated detector on\n"
