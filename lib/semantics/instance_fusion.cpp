@@ -43,11 +43,8 @@ map::PixelSemantics pixelSemantics(const std::vector<cv::Mat>& soft_masks, const
       std::int32_t* inst = s.instance.ptr<std::int32_t>(v) + box.x;
       if (vectorised) {
         detail::maskMaxRowSimd(m, box.width, ids[k], cut, b, inst);
-        continue;
-      }
-      for (int u = 0; u < box.width; ++u) {
-        if (ids[k] != 0 && m[u] > cut && m[u] > b[u]) inst[u] = ids[k];
-        if (m[u] > b[u]) b[u] = m[u];
+      } else {
+        detail::maskMaxRow(m, box.width, ids[k], cut, b, inst);
       }
     }
   }

@@ -29,4 +29,13 @@ int depthEdgeSeedRowSimd(const float* up, const float* w, const float* down, con
 /// mask's byte threshold, -1..255 (every byte exceeds -1, none exceeds 255).
 void maskMaxRowSimd(const std::uint8_t* m, int n, int id, int cut, std::uint8_t* best, std::int32_t* instance);
 
+/// The scalar reference of maskMaxRowSimd (pixelSemantics without SIMD, and
+/// the SIMD row's tail).
+inline void maskMaxRow(const std::uint8_t* m, int n, int id, int cut, std::uint8_t* best, std::int32_t* instance) {
+  for (int x = 0; x < n; ++x) {
+    if (id != 0 && m[x] > cut && m[x] > best[x]) instance[x] = id;
+    if (m[x] > best[x]) best[x] = m[x];
+  }
+}
+
 }  // namespace instamap::semantics::detail

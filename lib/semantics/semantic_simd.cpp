@@ -67,10 +67,7 @@ void MaskMaxRow(const std::uint8_t* m, int n, int id, int cut, std::uint8_t* bes
       hn::StoreU(hn::DemoteTo(d8, hn::Max(mv, bv)), d8, best + x);
     }
   }
-  for (; x < n; ++x) {  // the row's tail, as the reference
-    if (id != 0 && m[x] > cut && m[x] > best[x]) instance[x] = id;
-    if (m[x] > best[x]) best[x] = m[x];
-  }
+  maskMaxRow(m + x, n - x, id, cut, best + x, instance + x);  // the row's tail, by the reference
 }
 
 }  // namespace HWY_NAMESPACE
