@@ -201,7 +201,7 @@ int cmdRun(const ArgList& argv) {
     done.push_back({f->info.stem, f->info.timestamp, f->info.stamp_text, r.pose});
     if (!isValidPose(r.pose, 1e-6)) throw InputError(f->info.rgb, "tracking produced an invalid pose");
     traj.write(f->info.timestamp, r.pose, f->info.stamp_text);
-    report.add(r);
+    report.add(r, stream.lastWaitMs());
     if (progress) {
       const double secs = report.totalSeconds(), fps = static_cast<double>(report.frames()) / std::max(secs, 1e-9);
       std::fprintf(stderr, "\r  frame %zu/%zu  %.1f fps  ETA %.0f s  surfels %zu%s   ", report.frames(), n, fps,

@@ -1,6 +1,7 @@
 #include "instamap/io/sequence.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <iostream>
 
 #include <opencv2/imgcodecs.hpp>
@@ -211,8 +212,10 @@ void FrameStream::run() {
 }
 
 std::optional<Frame> FrameStream::next() {
+  const auto t0 = std::chrono::steady_clock::now();
   std::unique_lock<std::mutex> lock(mutex_);
   cv_.wait(lock, [&] { return !queue_.empty() || done_; });
+  last_wait_ms_ = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   if (!queue_.empty()) {
     Frame f = std::move(queue_.front());
     queue_.pop_front();

@@ -57,8 +57,9 @@ void RunReport::addLoopApplied(const loop::LoopApplied& x) {
   }
 }
 
-void RunReport::add(const FrameResult& r) {
+void RunReport::add(const FrameResult& r, double input_wait_ms) {
   times_.push_back(r.times);
+  input_wait_ms_.push_back(input_wait_ms);
   w_rgb_.push_back(r.w_rgb);
   w_rgb_nominal_.push_back(r.w_rgb_nominal);
   colour_registration_.push_back(r.colour_registration);
@@ -133,11 +134,12 @@ double RunReport::totalSeconds() const {
 void RunReport::writeFrameTimes(const std::filesystem::path& csv) const {
   util::AtomicFile file(csv);
   std::ostream& out = file.stream();
-  out << "frame,preprocess_ms,predict_ms,track_ms,fuse_ms,semantics_ms,loop_ms,total_ms,w_rgb,w_rgb_nominal,colour_registration\n";
+  out << "frame,preprocess_ms,predict_ms,track_ms,fuse_ms,semantics_ms,loop_ms,total_ms,w_rgb,w_rgb_nominal,colour_registration,input_wait_ms\n";
   for (std::size_t i = 0; i < times_.size(); ++i) {
     const auto& t = times_[i];
     out << i << ',' << t.preprocess << ',' << t.predict << ',' << t.track << ',' << t.fuse << ',' << t.semantics << ','
-        << t.loop << ',' << t.total << ',' << w_rgb_[i] << ',' << w_rgb_nominal_[i] << ',' << colour_registration_[i] << '\n';
+        << t.loop << ',' << t.total << ',' << w_rgb_[i] << ',' << w_rgb_nominal_[i] << ',' << colour_registration_[i] << ','
+        << input_wait_ms_[i] << '\n';
   }
   file.commit();
 }
@@ -249,6 +251,7 @@ json::Value RunReport::toJson(const Mapper& mapper, bool interrupted) const {
   t.set("loop", stats(loop));
   t.set("track_plus_fuse", stats(tf));
   t.set("total", stats(total));
+  t.set("input_wait", stats(input_wait_ms_));
   j.set("time_per_frame_ms", t);
   // The SIMD target the kernels dispatched to on this CPU (util/simd.hpp).
   json::Value simd;

@@ -56,6 +56,7 @@ TEST(Sequence, OpensSyntheticSequenceAndStreamsAllFrames) {
   std::size_t n = 0;
   double last = -1;
   while (auto f = stream.next()) {
+    EXPECT_GE(stream.lastWaitMs(), 0.0);
     EXPECT_EQ(f->index, n);
     EXPECT_EQ(f->rgb.type(), CV_8UC3);
     EXPECT_EQ(f->depth.type(), CV_16UC1);

@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <fstream>
 #include <map>
 
 #include <opencv2/imgcodecs.hpp>
@@ -313,6 +314,29 @@ TEST(RunReport, ALoopClosureRefusedByItsDeferredOptimisationIsReportedAsRefused)
   EXPECT_EQ(list[1].numberAt("error_before_m"), 0.04);
   EXPECT_EQ(list[1].numberAt("error_after_m"), 0.02);
   EXPECT_EQ(list[1].find("applied_at_frame"), nullptr);
+}
+
+TEST(RunReport, TheInputWaitIsAColumnOfFrameTimesAndAStageOfTheReport) {
+  pipeline::Mapper mapper(pipeline::MapperConfig{}, CameraModel{}, 64, 48,
+                          std::make_unique<tracking::ConstantRgbWeight>(0.01));
+  pipeline::RunReport report;
+  const double waits[] = {1.5, 4.0, 2.5};
+  for (int i = 0; i < 3; ++i) {
+    pipeline::FrameResult r;
+    r.index = i;
+    report.add(r, waits[i]);
+  }
+  const json::Value j = report.toJson(mapper, false);
+  EXPECT_EQ(j.at("time_per_frame_ms").at("input_wait").numberAt("median"), 2.5);
+  test::TempDir tmp;
+  report.writeFrameTimes(tmp / "frame_times.csv");
+  std::ifstream in(tmp / "frame_times.csv");
+  std::string header, line;
+  std::getline(in, header);
+  EXPECT_EQ(header.substr(header.rfind(',') + 1), "input_wait_ms");
+  std::vector<std::string> last;
+  while (std::getline(in, line)) last.push_back(line.substr(line.rfind(',') + 1));
+  EXPECT_EQ(last, (std::vector<std::string>{"1.5", "4", "2.5"}));
 }
 
 TEST(Mapper, TheColourCheckTurnsTheWeightDownForUnregisteredColourOnly) {

@@ -84,12 +84,16 @@ public:
 
   /// The next frame, or nullopt at the end. Throws what the reader hit.
   std::optional<Frame> next();
+  /// How long the last next() waited for the reader (ms): the frame's decode
+  /// time that did not overlap the mapper's work.
+  double lastWaitMs() const { return last_wait_ms_; }
 
 private:
   void run();
 
   const Sequence& sequence_;
   std::size_t next_index_, end_, read_ahead_;
+  double last_wait_ms_ = 0.0;
   std::deque<Frame> queue_;
   std::exception_ptr error_;
   bool done_ = false, stop_ = false;

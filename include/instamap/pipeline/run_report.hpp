@@ -12,7 +12,10 @@ namespace instamap::pipeline {
 
 class RunReport {
 public:
-  void add(const FrameResult& r);
+  /// One processed frame. `input_wait_ms`: how long the caller waited for
+  /// the frame's images before processing it (the run command's reader;
+  /// 0 where frames are handed in, as in the Python API).
+  void add(const FrameResult& r, double input_wait_ms = 0.0);
   /// A loop closure's deformation, applied after its attempt was added
   /// (FrameResult::loop_applied, Mapper::flush): completes that attempt.
   void addLoopApplied(const loop::LoopApplied& x);
@@ -33,6 +36,7 @@ public:
 
 private:
   std::vector<StageTimes> times_;
+  std::vector<double> input_wait_ms_;
   std::vector<double> w_rgb_;
   std::vector<double> w_rgb_nominal_, colour_registration_;  // the provider's weight; the registration score (-1: none)
   std::vector<std::pair<int, std::string>> lost_;
