@@ -88,7 +88,7 @@ std::int64_t SurfelMap::add(const Surfel& s) {
     slot_in_cell_.push_back(0);
   }
   writeValues(i, s);
-  fileNew(i, cellOf(s.position, static_cast<float>(config_.cell_size)), s.last_update);
+  fileNew(i, cellOf(s.position, static_cast<float>(config_.cell_size)), s.last_update + unstableTimeout(s.observations));
   ++alive_count_;
   return i;
 }
@@ -182,7 +182,7 @@ std::size_t SurfelMap::addRows(const std::vector<std::vector<Surfel>>& rows) {
         __builtin_prefetch(&cell_[slot[g + kAhead]], 1);
         __builtin_prefetch(&slot_in_cell_[slot[g + kAhead]], 1);
       }
-      fileNew(slot[g], key[g], row[j].last_update);
+      fileNew(slot[g], key[g], row[j].last_update + unstableTimeout(row[j].observations));
     }
   }
   alive_count_ += n;
@@ -206,7 +206,7 @@ void SurfelMap::writeValues(std::uint32_t i, const Surfel& s) {
   alive[i] = 1;
 }
 
-void SurfelMap::fileNew(std::uint32_t i, CellKey key, std::int32_t last_update_time) {
+void SurfelMap::fileNew(std::uint32_t i, CellKey key, std::int32_t due) {
   AddCache& c = add_cache_;
   if (!c.list || c.key != key) {
     c.list = &cells_[key];
@@ -216,7 +216,6 @@ void SurfelMap::fileNew(std::uint32_t i, CellKey key, std::int32_t last_update_t
   cell_[i] = key;
   slot_in_cell_[i] = static_cast<std::uint32_t>(list.size());
   list.push_back(i);
-  const std::int32_t due = last_update_time + config_.unstable_timeout;
   if (!c.due || c.due_time != due) {
     c.due = &unstable_due_[due];
     c.due_time = due;
@@ -673,18 +672,19 @@ std::size_t SurfelMap::removeStaleUnstable(int now) {
         __builtin_prefetch(&alive[a]);
         __builtin_prefetch(&confidence[a]);
         __builtin_prefetch(&last_update[a]);
+        __builtin_prefetch(&observations[a]);
         __builtin_prefetch(&cell_[a]);
         __builtin_prefetch(&slot_in_cell_[a]);
       }
       const std::uint32_t i = due[k];
       // A reused slot is judged on its current surfel's own times.
       if (!alive[i] || isStable(i)) continue;
-      if (now - last_update[i] >= config_.unstable_timeout) {
+      if (now - last_update[i] >= unstableTimeout(observations[i])) {
         remove(i);
         ++removed;
       } else {
         // Due after now: never a bucket this call still takes.
-        unstable_due_[last_update[i] + config_.unstable_timeout].push_back(i);
+        unstable_due_[last_update[i] + unstableTimeout(observations[i])].push_back(i);
       }
     }
   }

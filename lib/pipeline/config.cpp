@@ -61,6 +61,8 @@ void visitAll(Visitor& v, MapperConfig& c) {
   v.field("cell_size", m.cell_size, "spatial index cell edge (metres)", {0.01, 10});
   v.field("stable_confidence", m.stable_confidence, "c_stable: surfels above this confidence are stable", {0, 1e6, true});
   v.field("unstable_timeout", m.unstable_timeout, "frames an unstable surfel may go without an update", {1, 1e6});
+  v.field("single_observation_timeout", m.single_observation_timeout,
+          "... and one observed only once (taken as unstable_timeout when larger)", {1, 1e6});
   v.field("active_window", m.active_window, "delta_t: surfels not updated for this many frames are inactive (object surfels never)", {1, 1e9});
   v.field("reorder_interval", m.reorder_interval, "frames between layouts of the surfels in spatial order (cheaper scattered reads in rendering and fusion; slot indices change; 0: never)", {0, 1e6});
   v.field("reorder_incremental", m.reorder_incremental, "lay the surfels out a share per frame (1/reorder_interval of the slots, in turn; no 40-150 ms frame at 1.5 M surfels and no spare copy of the arrays, but scattered reads slower: 30 % slower frames at 1 thread on 7-Scenes) instead of all of them every reorder_interval frames");

@@ -140,14 +140,27 @@ TEST(SurfelFusion, FreeSpaceViolationsAreRemoved) {
 }
 
 TEST(SurfelFusion, UnobservedUnstableSurfelsExpire) {
-  SurfelFusion f;
-  SurfelMap m;
-  fuseOnce(f, m, wall(1.0f), 0);
+  // Seen once: gone single_observation_timeout (5) frames later; seen twice:
+  // unstable_timeout (20) frames after the last observation.
   const auto empty = wall(0.0f);  // no valid depth
-  FusionStats s;
-  for (int t = 1; t <= 20; ++t) s = fuseOnce(f, m, empty, t);
-  EXPECT_EQ(m.size(), 0u);
-  EXPECT_GT(s.removed_stale, 0u);
+  for (const int seen : {1, 2}) {
+    SurfelFusion f;
+    SurfelMap m;
+    for (int t = 0; t < seen; ++t) fuseOnce(f, m, wall(1.0f), t);
+    const std::size_t n = m.size();
+    ASSERT_GT(n, 0u);
+    const int gone_at = seen == 1 ? 5 : (seen - 1) + 20;
+    std::size_t removed = 0;
+    for (int t = seen; t <= gone_at; ++t) {
+      const FusionStats s = fuseOnce(f, m, empty, t);
+      removed += s.removed_stale;
+      if (t < gone_at) {
+        EXPECT_EQ(m.size(), n) << "seen " << seen << ", frame " << t;
+      }
+    }
+    EXPECT_EQ(m.size(), 0u) << "seen " << seen;
+    EXPECT_EQ(removed, n);
+  }
 }
 
 TEST(SurfelFusion, SemanticsSetInstanceAndAverageObjectProbability) {

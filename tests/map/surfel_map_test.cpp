@@ -211,6 +211,40 @@ TEST(SurfelMap, StaleUnstableSurfelsGoAfterTheTimeout) {
   EXPECT_FALSE(m.alive[refreshed]);
 }
 
+TEST(SurfelMap, ASurfelObservedOnceGoesAfterTheShorterTimeout) {
+  MapConfig c;
+  c.single_observation_timeout = 5;
+  SurfelMap m(c);  // unstable_timeout 20
+  Surfel once = at(0, 0, 0, 1.0f, 0), twice = once;
+  once.observations = 1;
+  twice.observations = 2;
+  const auto a = static_cast<std::size_t>(m.add(once));
+  const auto b = static_cast<std::size_t>(m.add(twice));
+  EXPECT_EQ(m.removeStaleUnstable(4), 0u);
+  EXPECT_EQ(m.removeStaleUnstable(5), 1u);
+  EXPECT_FALSE(m.alive[a]);
+  EXPECT_TRUE(m.alive[b]);
+  // A second observation before the short timeout gives it the long one.
+  Surfel later = once;
+  later.init_time = later.last_update = 10;
+  const auto c2 = static_cast<std::size_t>(m.add(later));
+  m.observations[c2] = 2;
+  m.last_update[c2] = 12;
+  EXPECT_EQ(m.removeStaleUnstable(15), 0u);
+  EXPECT_TRUE(m.alive[c2]);
+  EXPECT_EQ(m.removeStaleUnstable(20), 1u);  // b: added at 0, seen twice
+  EXPECT_EQ(m.removeStaleUnstable(31), 0u);
+  EXPECT_EQ(m.removeStaleUnstable(32), 1u);
+  EXPECT_FALSE(m.alive[c2]);
+  // A timeout above unstable_timeout is unstable_timeout.
+  MapConfig big;
+  big.single_observation_timeout = 50;
+  SurfelMap n(big);
+  n.add(once);
+  EXPECT_EQ(n.removeStaleUnstable(19), 0u);
+  EXPECT_EQ(n.removeStaleUnstable(20), 1u);
+}
+
 TEST(SurfelMap, ObjectSurfelsAreAlwaysActive) {
   SurfelMap m;  // active window 200
   const auto bg = static_cast<std::size_t>(m.add(at(0, 0, 0, 20.0f, 0)));

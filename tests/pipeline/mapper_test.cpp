@@ -57,7 +57,11 @@ TEST(Mapper, LayingTheMapOutInSpatialOrderKeepsTheAccuracy) {
         compact_after = compact_after && mapper.map().slots() == mapper.map().size();
       }
     }
-    return std::make_pair(poses, mapper.map().size());
+    // The confirmed map: the unstable surfels of the last frames are transient
+    // (most expire within map.single_observation_timeout frames).
+    std::size_t stable = 0;
+    for (std::size_t i = 0; i < mapper.map().slots(); ++i) stable += mapper.map().alive[i] && mapper.map().isStable(i);
+    return std::make_pair(poses, stable);
   };
   int reorders = 0;
   bool compact = false;

@@ -18,6 +18,7 @@ struct MapConfig {
   double cell_size = 0.4;            ///< spatial index cell edge (m)
   double stable_confidence = 10.0;   ///< c_stable: surfels above it are stable
   int unstable_timeout = 20;         ///< frames an unstable surfel may go without update
+  int single_observation_timeout = 5;  ///< ... and one observed only once (at most unstable_timeout)
   int active_window = 200;           ///< delta_t: older surfels are inactive (object surfels never)
   double object_probability = 0.5;   ///< a labelled surfel belongs to its instance when p_o >= this (or refined)
   /// Frames in which the pipeline lays the whole map out in spatial order
@@ -168,7 +169,7 @@ public:
   std::size_t reorderRange(std::size_t first, std::size_t count, std::vector<std::int64_t>* mapping = nullptr);
 
   /// Removes unstable surfels that went `unstable_timeout` frames without an
-  /// update. Amortised cost is the number of surfels added, not the map size.
+  /// update (`single_observation_timeout` while observed once). Amortised cost is the number of surfels added, not the map size.
   std::size_t removeStaleUnstable(int now);
 
   /// Bytes of reorder()'s spare arrays (kept between calls; 0 before the first).
@@ -182,11 +183,19 @@ public:
 
 private:
   void unlinkFromCell(std::size_t i);
+  /// Frames an unstable surfel observed `observations_so_far` times may go
+  /// without an update: fewer while fusion has observed it once only (a
+  /// measurement no later frame repeats is noise or left the view). A count of
+  /// 0 (not kept by whoever added it) gets the full timeout.
+  int unstableTimeout(std::uint16_t observations_so_far) const {
+    return observations_so_far == 1 ? std::min(config_.single_observation_timeout, config_.unstable_timeout)
+                                    : config_.unstable_timeout;
+  }
   /// Writes s's values into slot i and marks it alive (add(), addRows()).
   void writeValues(std::uint32_t i, const Surfel& s);
   /// Files the new surfel i (values written) in cell `key` and in the
-  /// unstable bucket of its last update, as add() does.
-  void fileNew(std::uint32_t i, CellKey key, std::int32_t last_update_time);
+  /// unstable bucket of frame `due` (its last update plus unstableTimeout()), as add() does.
+  void fileNew(std::uint32_t i, CellKey key, std::int32_t due);
   /// Reserves room for n slots in every per-surfel array (none where that
   /// much cannot be reserved).
   void reserveSlots(std::size_t n);
