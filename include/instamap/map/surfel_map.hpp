@@ -169,7 +169,8 @@ public:
   std::size_t reorderRange(std::size_t first, std::size_t count, std::vector<std::int64_t>* mapping = nullptr);
 
   /// Removes unstable surfels that went `unstable_timeout` frames without an
-  /// update (`single_observation_timeout` while observed once). Amortised cost is the number of surfels added, not the map size.
+  /// update (`single_observation_timeout` while observed once). Amortised
+  /// cost is the number of surfels added, not the map size.
   std::size_t removeStaleUnstable(int now);
 
   /// Bytes of reorder()'s spare arrays (kept between calls; 0 before the first).
