@@ -679,12 +679,13 @@ std::size_t SurfelMap::removeStaleUnstable(int now) {
       const std::uint32_t i = due[k];
       // A reused slot is judged on its current surfel's own times.
       if (!alive[i] || isStable(i)) continue;
-      if (now - last_update[i] >= unstableTimeout(observations[i])) {
+      const int timeout = unstableTimeout(observations[i]);
+      if (now - last_update[i] >= timeout) {
         remove(i);
         ++removed;
       } else {
         // Due after now: never a bucket this call still takes.
-        unstable_due_[last_update[i] + unstableTimeout(observations[i])].push_back(i);
+        unstable_due_[last_update[i] + timeout].push_back(i);
       }
     }
   }
