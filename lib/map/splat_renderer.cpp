@@ -284,7 +284,11 @@ void SplatRenderer::cull(const SurfelMap& map, const Pose& T_wc, RenderedModel& 
   out.surfels_considered = candidates_.size();
 }
 
-RenderedModel SplatRenderer::renderPoints(const SurfelMap& map, const Pose& T_wc, SurfelFilter filter, int now) const {
+RenderedModel SplatRenderer::renderPoints(const SurfelMap& map, const Pose& T_wc, SurfelFilter filter, int now,
+                                          int hidden_every) const {
+  const bool report_hidden = hidden_every > 0;
+  const auto every = static_cast<std::uint32_t>(std::max(1, hidden_every));
+  const auto share = static_cast<std::uint32_t>(((now % static_cast<int>(every)) + static_cast<int>(every)) % static_cast<int>(every));
   RenderedModel out;
   out.pose = T_wc;
   const int W = width_, H = height_;
@@ -294,13 +298,46 @@ RenderedModel SplatRenderer::renderPoints(const SurfelMap& map, const Pose& T_wc
   const Eigen::Map<const Eigen::Vector3f> tcw(P.t);
   const float fx = P.fx, fy = P.fy, cx = P.cx, cy = P.cy;
   const bool vectorised = config_.simd && simd::enabled();
+  // With report_hidden, each thread also lists what it draws, to find the
+  // losers once the buffers are merged.
+  if (report_hidden) {
+    drawn_.resize(kMaxDrawThreads);
+    for (std::vector<std::uint64_t>& d : drawn_) d.clear();  // a thread that draws nothing leaves its list empty
+  }
   const std::uint64_t* zb = drawPerThread<1>(*this, [this](std::size_t b) { return zbuffer(b); },
                                           [&](const std::array<std::uint64_t*, 1>& z) {
+    std::vector<std::uint64_t>* drawn = report_hidden ? &drawn_[static_cast<std::size_t>(omp_get_thread_num())] : nullptr;
     drawPoints(
         map, P, candidates_, vectorised,
         [&](std::uint32_t i) { return static_cast<std::uint8_t>(passes(map, i, filter, now) ? 1 : 0); },
-        [&](std::uint8_t, std::size_t pixel, std::uint64_t key) { keepNearest(z[0][pixel], key); });
+        [&](std::uint8_t, std::size_t pixel, std::uint64_t key) {
+          keepNearest(z[0][pixel], key);
+          const auto slot = static_cast<std::uint32_t>(key & 0xFFFFFFFFu);
+          if (drawn && slot % every == share) drawn->push_back(static_cast<std::uint64_t>(pixel) << 32 | slot);
+        });
   })[0];
+  if (report_hidden) {
+    // The drawn surfels that are not their pixel's nearest, each thread's
+    // list filtered in place and the lists then joined.
+    const int team = std::min(omp_get_max_threads(), kMaxDrawThreads);
+    std::array<std::size_t, kMaxDrawThreads + 1> at{};
+#pragma omp parallel for schedule(static, 1) num_threads(team)
+    for (int t = 0; t < team; ++t) {
+      std::vector<std::uint64_t>& list = drawn_[static_cast<std::size_t>(t)];
+      std::size_t k = 0;
+      for (const std::uint64_t e : list) {
+        if ((zb[e >> 32] & 0xFFFFFFFFu) != (e & 0xFFFFFFFFu)) list[k++] = e;
+      }
+      list.resize(k);
+    }
+    for (int t = 0; t < team; ++t) at[static_cast<std::size_t>(t) + 1] = at[static_cast<std::size_t>(t)] + drawn_[static_cast<std::size_t>(t)].size();
+    out.hidden.resize(at[static_cast<std::size_t>(team)]);
+#pragma omp parallel for schedule(static, 1) num_threads(team)
+    for (int t = 0; t < team; ++t) {
+      const std::vector<std::uint64_t>& list = drawn_[static_cast<std::size_t>(t)];
+      std::copy(list.begin(), list.end(), out.hidden.begin() + static_cast<std::ptrdiff_t>(at[static_cast<std::size_t>(t)]));
+    }
+  }
   out.index.create(H, W, CV_32S);
   out.centre_px.create(H, W, CV_32FC2);
   out.confidence.create(H, W, CV_32F);

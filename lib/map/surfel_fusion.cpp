@@ -5,10 +5,13 @@
 #include "../util/radix_sort.hpp"
 #include "../util/row_chunks.hpp"
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <cstring>
 #include <stdexcept>
+
+#include <omp.h>
 
 namespace instamap::map {
 namespace {
@@ -155,6 +158,22 @@ void fuseMeasurement(SurfelMap& m, std::size_t i, const Eigen::Vector3f& p, cons
   m.colour[i] = (c * m.colour[i] + alpha * colour) / total;
   m.confidence[i] = total;
   m.last_update[i] = now;
+}
+
+void foldSurfel(SurfelMap& m, std::size_t i, std::size_t j) {
+  const float ci = m.confidence[i], cj = m.confidence[j], c = ci + cj;
+  const float wi = c > 0.0f ? ci / c : 0.5f, wj = 1.0f - wi;
+  const Eigen::Vector3f n = wi * m.normal[i] + wj * m.normal[j];
+  if (n.norm() > 1e-6f) m.normal[i] = n.normalized();
+  m.position[i] = wi * m.position[i] + wj * m.position[j];
+  m.radius[i] = std::max(m.radius[i], m.radius[j]);
+  m.colour[i] = wi * m.colour[i] + wj * m.colour[j];
+  m.confidence[i] = c;
+  const float oi = m.observations[i], oj = m.observations[j];
+  if (oi + oj > 0.0f) m.p_object[i] = (oi * m.p_object[i] + oj * m.p_object[j]) / (oi + oj);
+  m.observations[i] = static_cast<std::uint16_t>(std::min(65535.0f, oi + oj));
+  m.init_time[i] = std::min(m.init_time[i], m.init_time[j]);
+  m.last_update[i] = std::max(m.last_update[i], m.last_update[j]);
 }
 
 FusionStats SurfelFusion::fuse(SurfelMap& map, const preprocess::FramePyramid& frame, const RenderedModel& index_map,
@@ -399,6 +418,43 @@ FusionStats SurfelFusion::fuse(SurfelMap& map, const preprocess::FramePyramid& f
   for (const std::vector<std::uint64_t>& row : events_) {
     for (const std::uint64_t e : row)
       if ((e & 3) == kMoved) map.moved(static_cast<std::size_t>(e >> 2));
+  }
+
+  // Pass 5: the stable surfels the index map's nearest ones hide, where they
+  // are a second layer of the same surface, are folded into the surfel in
+  // front. Found in parallel, applied serially in (front, hidden) order.
+  if (config_.merge_layers && !index_map.hidden.empty()) {
+    const float layer_cos = planes.min_cos_normal;
+    const auto n_hidden = static_cast<long>(index_map.hidden.size());
+    const std::uint64_t* hidden = index_map.hidden.data();
+    const auto threads = static_cast<std::size_t>(omp_get_max_threads());
+    if (layers_.size() < threads) layers_.resize(threads);
+    for (std::vector<std::uint64_t>& l : layers_) l.clear();  // a thread that runs no iteration adds nothing
+#pragma omp parallel
+    {
+      std::vector<std::uint64_t>& mine = layers_[static_cast<std::size_t>(omp_get_thread_num())];
+#pragma omp for schedule(static) nowait
+      for (long k = 0; k < n_hidden; ++k) {
+        const auto j = static_cast<std::size_t>(hidden[k] & 0xFFFFFFFFu);
+        if (!map.alive[j] || !map.isStable(j)) continue;
+        const std::int32_t front = index_px[hidden[k] >> 32];
+        if (front < 0) continue;
+        const auto i = static_cast<std::size_t>(front);
+        if (!map.alive[i] || !map.isStable(i) || map.instance[i] != map.instance[j]) continue;
+        if (!redundantLayer(map.position[i], map.normal[i], map.radius[i], map.position[j], map.normal[j], layer_cos)) continue;
+        mine.push_back(static_cast<std::uint64_t>(i) << 32 | j);
+      }
+    }
+    layer_list_.clear();
+    for (const std::vector<std::uint64_t>& l : layers_) layer_list_.insert(layer_list_.end(), l.begin(), l.end());
+    std::sort(layer_list_.begin(), layer_list_.end());
+    for (std::size_t k = 0; k < layer_list_.size(); ++k) {
+      const auto i = static_cast<std::size_t>(layer_list_[k] >> 32), j = static_cast<std::size_t>(layer_list_[k] & 0xFFFFFFFFu);
+      foldSurfel(map, i, j);
+      map.remove(j);
+      ++stats.merged_layers;
+      if (k + 1 == layer_list_.size() || (layer_list_[k + 1] >> 32) != i) map.moved(i);  // after its last fold
+    }
   }
   stats.removed_stale = map.removeStaleUnstable(now);
   return stats;

@@ -110,6 +110,9 @@ void visitAll(Visitor& v, MapperConfig& c) {
   v.field("free_space_removal", f.free_space_removal, "remove unstable surfels seen through");
   v.field("merge_redundant", f.merge_redundant, "merge unstable surfels into coinciding stable ones");
   v.field("merge_distance", f.merge_distance, "... closer than this times the stable surfel's radius", {0, 10});
+  v.field("merge_layers", f.merge_layers,
+          "fold a stable surfel hidden behind a stable one of its instance into it (centre inside its disc, normals within normal_angle_deg)");
+  v.field("layer_check_interval", f.layer_check_interval, "frames between two checks of a surfel for merge_layers (a share of the slots per frame)", {1, 1000});
   v.field("label_vote", f.label_vote, "instance labels change by majority vote (false: the latest mask's label wins)");
   v.field("simd", f.simd, "SIMD association (3x3 windows of the index map; false: the scalar reference)");
 

@@ -181,7 +181,8 @@ FrameResult Mapper::process(const cv::Mat& rgb, const cv::Mat& depth, std::optio
   }
   if (!r.lost) {
     // A lost frame is not fused: a wrong pose would corrupt the map.
-    const map::RenderedModel index = renderer_.renderPoints(map_, pose_, map::SurfelFilter::Active, frame_);
+    const map::RenderedModel index = renderer_.renderPoints(
+        map_, pose_, map::SurfelFilter::Active, frame_, config_.fusion.merge_layers ? config_.fusion.layer_check_interval : 0);
     if (semantic_) {
       // Detections meet the map built up to the previous frame, seen from the tracked pose.
       const auto s0 = Clock::now();

@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <omp.h>
 
 #include <hwy/targets.h>
@@ -282,4 +284,59 @@ TEST(SplatRenderer, SimdDiscsMatchTheReferenceOnEveryTarget) {
     EXPECT_EQ(differ, 0) << hwy::TargetName(target);
   }
   hwy::SetSupportedTargetsForTest(0);
+}
+
+TEST(SplatRenderer, PointIndexMapReportsTheSurfelsItsPixelsHide) {
+  // Random discs, many sharing a pixel: the hidden list is every drawn
+  // surfel that is not its pixel's nearest, each once with its pixel, for
+  // any thread count; with hidden_every 0 it stays empty.
+  SurfelMap m;
+  addRandomDiscs(m, 777, 20000, 0.8f, 0.6f, 1.5f, 0.5f, 0.004f, 0.01f, 0.3f);
+  SplatRenderer r(RenderConfig{}, kK, 100, 80);
+  EXPECT_TRUE(r.renderPoints(m, Pose::Identity(), SurfelFilter::All, 0).hidden.empty());
+  // Brute force: each surfel's pixel by the point rule, and whether it is the one indexed there.
+  const RenderedModel ref = r.renderPoints(m, Pose::Identity(), SurfelFilter::All, 0);
+  std::vector<std::uint64_t> expected;
+  for (std::size_t i = 0; i < m.slots(); ++i) {
+    const Eigen::Vector3f& q = m.position[i];
+    const float x = 100.0f * q.x() / q.z() + 49.5f, y = 100.0f * q.y() / q.z() + 39.5f;
+    if (x < -0.5f || y < -0.5f) continue;
+    const int u = static_cast<int>(x + 0.5f), v = static_cast<int>(y + 0.5f);
+    if (u >= 100 || v >= 80) continue;
+    if (ref.index.at<int>(v, u) == static_cast<int>(i)) continue;
+    expected.push_back(static_cast<std::uint64_t>(v * 100 + u) << 32 | i);
+  }
+  std::sort(expected.begin(), expected.end());
+  ASSERT_GT(expected.size(), 5000u);  // the test has layers to find
+  const int threads_before = omp_get_max_threads();
+  for (const int threads : {1, 2, 5}) {
+    omp_set_num_threads(threads);
+    RenderedModel out = r.renderPoints(m, Pose::Identity(), SurfelFilter::All, 0, 1);
+    EXPECT_EQ(cv::norm(out.index, ref.index, cv::NORM_INF), 0.0) << threads << " threads";
+    std::sort(out.hidden.begin(), out.hidden.end());
+    EXPECT_EQ(out.hidden, expected) << threads << " threads";
+  }
+  // Every third frame a third of the slots (slot % 3 == now % 3): over
+  // three frames, each hidden surfel once.
+  std::vector<std::uint64_t> shares;
+  for (const int now : {6, 7, 8}) {
+    const RenderedModel out = r.renderPoints(m, Pose::Identity(), SurfelFilter::All, now, 3);
+    for (const std::uint64_t e : out.hidden) EXPECT_EQ((e & 0xFFFFFFFFu) % 3, static_cast<std::uint64_t>(now % 3));
+    EXPECT_LT(out.hidden.size(), expected.size() / 2);
+    shares.insert(shares.end(), out.hidden.begin(), out.hidden.end());
+  }
+  std::sort(shares.begin(), shares.end());
+  EXPECT_EQ(shares, expected);
+  omp_set_num_threads(threads_before);
+  // The filter applies to the hidden ones too: none of the unstable set.
+  SurfelMap u;
+  for (int k = 0; k < 3; ++k) {
+    Surfel s = facing(0.0f, 0.0f, 1.0f + 0.01f * static_cast<float>(k), 0.01f);
+    s.confidence = k == 2 ? 1.0f : 20.0f;  // the farthest is unstable
+    u.add(s);
+  }
+  const RenderedModel st = r.renderPoints(u, Pose::Identity(), SurfelFilter::Stable, 0, 1);
+  ASSERT_EQ(st.hidden.size(), 1u);
+  EXPECT_EQ(st.hidden[0] & 0xFFFFFFFFu, 1u);
+  EXPECT_EQ(static_cast<int>(st.hidden[0] >> 32), 40 * 100 + 50);  // (0, 0, z) projects to (49.5, 39.5): pixel (50, 40)
 }

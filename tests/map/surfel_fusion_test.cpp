@@ -200,3 +200,134 @@ TEST(FusionMaths, InstanceLabelsChangeByMajorityVote) {
   EXPECT_EQ(label, 9);
   EXPECT_EQ(votes, 1);
 }
+
+TEST(FusionMaths, ARedundantLayerLiesInsideTheFrontDiscWithAnAgreeingNormal) {
+  const Eigen::Vector3f front(0, 0, 1), n(0, 0, -1);
+  const float r = 0.004f, cos30 = std::cos(30.0f * 3.14159265f / 180.0f);
+  EXPECT_TRUE(redundantLayer(front, n, r, {0.001f, 0.0f, 1.002f}, n, cos30));
+  EXPECT_FALSE(redundantLayer(front, n, r, {0.0f, 0.0f, 1.005f}, n, cos30));  // 5 mm behind: outside the disc
+  EXPECT_FALSE(redundantLayer(front, n, r, {0.003f, 0.003f, 1.0f}, n, cos30));  // beside it, 4.2 mm away
+  const Eigen::Vector3f tilted = Eigen::Vector3f(0.0f, std::sin(0.7f), -std::cos(0.7f));  // 40 degrees
+  EXPECT_FALSE(redundantLayer(front, n, r, {0.0f, 0.0f, 1.001f}, tilted, cos30));
+  EXPECT_FALSE(redundantLayer(front, n, r, {0.0f, 0.0f, 1.001f}, -n, cos30));  // the back of a thin sheet
+}
+
+TEST(FusionMaths, FoldingASurfelWeighsByConfidenceAndKeepsTheLargerRadius) {
+  SurfelMap m;
+  Surfel a;
+  a.position = {0, 0, 1};
+  a.normal = {0, 0, -1};
+  a.colour = {100, 0, 0};
+  a.confidence = 30.0f;
+  a.radius = 0.004f;
+  a.init_time = 10;
+  a.last_update = 50;
+  a.observations = 30;
+  a.p_object = 0.9f;
+  Surfel b = a;
+  b.position = {0.002f, 0, 1.002f};
+  b.normal = Eigen::Vector3f(0.0f, 0.1f, -1.0f).normalized();
+  b.colour = {0, 100, 0};
+  b.confidence = 10.0f;
+  b.radius = 0.003f;
+  b.init_time = 4;
+  b.last_update = 40;
+  b.observations = 10;
+  b.p_object = 0.1f;
+  const auto i = static_cast<std::size_t>(m.add(a)), j = static_cast<std::size_t>(m.add(b));
+  foldSurfel(m, i, j);
+  const Eigen::Vector3f p(0.0005f, 0.0f, 1.0005f);  // 3/4 of a, 1/4 of b
+  EXPECT_LT((m.position[i] - p).norm(), 1e-6f);
+  EXPECT_NEAR(m.normal[i].norm(), 1.0f, 1e-6f);
+  EXPECT_GT(m.normal[i].y(), 0.0f);
+  EXPECT_LT(m.normal[i].y(), 0.1f * 0.25f + 1e-3f);
+  EXPECT_NEAR(m.colour[i].x(), 75.0f, 1e-4f);
+  EXPECT_NEAR(m.colour[i].y(), 25.0f, 1e-4f);
+  EXPECT_FLOAT_EQ(m.confidence[i], 40.0f);
+  EXPECT_EQ(m.observations[i], 40);
+  EXPECT_NEAR(m.p_object[i], 0.7f, 1e-6f);
+  EXPECT_EQ(m.init_time[i], 4);
+  EXPECT_EQ(m.last_update[i], 50);
+  EXPECT_FLOAT_EQ(m.radius[i], 0.004f);  // the larger radius
+  EXPECT_FLOAT_EQ(m.confidence[j], 10.0f);  // j is left as it was
+  // The larger radius whichever surfel holds it.
+  m.radius[j] = 0.006f;
+  foldSurfel(m, i, j);
+  EXPECT_FLOAT_EQ(m.radius[i], 0.006f);
+}
+
+namespace {
+
+/// A stable surfel on the ray of pixel (40, 30) at 1.5 m, and a second one
+/// `behind` it along that ray, which the first hides in the point index map.
+struct TwoLayers {
+  SurfelMap m;
+  std::size_t front = 0, back = 0;
+  TwoLayers(float behind, float back_confidence, const Eigen::Vector3f& back_normal, int back_instance = 0) {
+    const Eigen::Vector3f ray((40.0f - 39.5f) / 60.0f, (30.0f - 29.5f) / 60.0f, 1.0f);
+    Surfel s;
+    s.position = 1.5f * ray;
+    s.normal = {0, 0, -1};
+    s.radius = 0.02f;
+    s.confidence = 30.0f;
+    s.observations = 30;
+    front = static_cast<std::size_t>(m.add(s));
+    s.position = (1.5f + behind) * ray;
+    s.normal = back_normal.normalized();
+    s.confidence = back_confidence;
+    s.observations = 5;
+    s.instance = back_instance;
+    back = static_cast<std::size_t>(m.add(s));
+  }
+  FusionStats fuse(const FusionConfig& c, int hidden_every) {
+    SplatRenderer r(RenderConfig{}, kK, 80, 60);
+    const auto index = r.renderPoints(m, Pose::Identity(), SurfelFilter::Active, 1, hidden_every);
+    SurfelFusion f(c);
+    return f.fuse(m, wall(0.0f), index, Pose::Identity(), 1);  // no valid depth: only the layers change
+  }
+};
+
+}  // namespace
+
+TEST(SurfelFusion, AStableLayerHiddenBehindAStableSurfelIsMergedIntoIt) {
+  const Eigen::Vector3f n(0, 0, -1);
+  FusionConfig merging;
+  merging.merge_layers = true;
+  {
+    TwoLayers t(0.01f, 15.0f, n);
+    const FusionStats s = t.fuse(merging, 1);
+    EXPECT_EQ(s.merged_layers, 1u);
+    EXPECT_FALSE(t.m.alive[t.back]);
+    EXPECT_EQ(t.m.size(), 1u);
+    EXPECT_FLOAT_EQ(t.m.confidence[t.front], 45.0f);
+    EXPECT_EQ(t.m.observations[t.front], 35);
+    EXPECT_GT(t.m.position[t.front].z(), 1.5f);  // a third of the way to the back layer
+    std::vector<std::uint32_t> got;
+    t.m.collectInBox(t.m.position[t.front], t.m.position[t.front], got);
+    EXPECT_NE(std::find(got.begin(), got.end(), static_cast<std::uint32_t>(t.front)), got.end());
+  }
+  // Kept: without the index map's hidden list, or with merge_layers off (the default).
+  EXPECT_FALSE(FusionConfig{}.merge_layers);
+  for (const bool on : {false, true}) {
+    TwoLayers t(0.01f, 15.0f, n);
+    FusionConfig c;
+    c.merge_layers = on;
+    EXPECT_EQ(t.fuse(c, on ? 0 : 1).merged_layers, 0u);
+    EXPECT_EQ(t.m.size(), 2u);
+  }
+  // Kept: an unstable layer, one outside the front disc, one facing another
+  // way, one of another instance.
+  struct Case {
+    float behind, confidence;
+    Eigen::Vector3f normal;
+    int instance;
+    const char* what;
+  };
+  for (const Case& k : {Case{0.01f, 5.0f, n, 0, "unstable"}, Case{0.03f, 15.0f, n, 0, "3 cm behind"},
+                        Case{0.01f, 15.0f, Eigen::Vector3f(0.0f, 1.0f, -1.0f), 0, "45 degrees"},
+                        Case{0.01f, 15.0f, n, 3, "another instance"}}) {
+    TwoLayers t(k.behind, k.confidence, k.normal, k.instance);
+    EXPECT_EQ(t.fuse(merging, 1).merged_layers, 0u) << k.what;
+    EXPECT_EQ(t.m.size(), 2u) << k.what;
+  }
+}

@@ -63,6 +63,11 @@ struct RenderedModel {
   cv::Mat confidence; ///< CV_32F the indexed surfel's confidence (point index maps only; 0 = empty)
   std::array<ModelLevel, preprocess::kLevels> levels;
   std::size_t surfels_considered = 0;  ///< after culling
+  /// renderPoints(..., hidden_every > 0) only: the drawn surfels (of the
+  /// frame's share of slots) that lost their pixel to a nearer one, as
+  /// pixel << 32 | slot, in no particular order. The surfel at `index` there
+  /// is the one in front of it.
+  std::vector<std::uint64_t> hidden;
 };
 
 class SplatRenderer {
@@ -83,7 +88,12 @@ public:
   /// Fills index, centre_px, confidence, levels[0].depth (the surfel centre's
   /// z) and levels[0].normal (world frame) only, so that fusion reads its
   /// 3x3 windows from these planes instead of from scattered surfels.
-  RenderedModel renderPoints(const SurfelMap& map, const Pose& camera_to_world, SurfelFilter filter, int now) const;
+  /// With hidden_every = k > 0, also lists the surfels that the nearest one
+  /// of their pixel hides (RenderedModel::hidden), among the slots i with
+  /// i % k == now % k: each surfel every k-th frame, a share per frame.
+  /// Fusion merges redundant layers from it.
+  RenderedModel renderPoints(const SurfelMap& map, const Pose& camera_to_world, SurfelFilter filter, int now,
+                             int hidden_every = 0) const;
 
   /// The index planes of renderPoints() for two filters at once (one cull,
   /// one pass over the surfels; each CV_32S, -1 where empty): what the loop
@@ -109,6 +119,7 @@ private:
   /// without a locked compare-exchange per drawn pixel.
   mutable std::vector<std::unique_ptr<std::uint64_t[]>> zbuffers_;
   mutable std::vector<std::uint32_t> candidates_;
+  mutable std::vector<std::vector<std::uint64_t>> drawn_;  ///< renderPoints(hidden_every > 0): each thread's drawn surfels (pixel << 32 | slot)
   mutable std::vector<std::vector<std::uint64_t>> marks_;  ///< cull(): a bit per slot and thread, to put candidates_ in memory order
   mutable std::vector<std::size_t> mark_counts_;            ///< cull(): candidates before each thread's range of words
   std::vector<float> ray_x_, ray_y_;  ///< (x - cx) / fx per column, (y - cy) / fy per row

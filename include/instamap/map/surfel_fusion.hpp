@@ -29,6 +29,8 @@ struct FusionConfig {
   bool free_space_removal = true;   ///< remove unstable surfels the measurement sees through
   bool merge_redundant = true;      ///< merge unstable surfels into a coinciding stable neighbour
   double merge_distance = 0.5;      ///< ... when closer than this times the stable one's radius (neighbours sit ~0.7 apart)
+  bool merge_layers = false;        ///< merge a stable surfel hidden behind a stable one into it (redundantLayer): ~30 % fewer surfels, but not the default (accuracy, docs/benchmarks.md) ...
+  int layer_check_interval = 4;     ///< ... each surfel checked every this many frames (a share of the slots per frame), [1, 1000]
   bool label_vote = true;           ///< a surfel's instance label changes by majority vote, not to the latest mask's
   bool simd = true;                 ///< association (pass 1's 3x3 windows) in SIMD lanes (false: the scalar reference, associatePixel)
 };
@@ -53,6 +55,7 @@ inline bool updatesObjectProbability(const PixelSemantics& s, std::int32_t insta
 
 struct FusionStats {
   std::size_t updated = 0, added = 0, removed_free_space = 0, merged = 0, removed_stale = 0, dropped_capacity = 0;
+  std::size_t merged_layers = 0;  ///< hidden surfels folded into the one in front (pass 5)
 };
 
 // ---- per-surfel maths (pure) -------------------------------------------------
@@ -74,6 +77,30 @@ inline float surfelRadius(float z, float f, float cos_incidence, float min_cos, 
 /// Association window (metres) at depth z: window + quadratic z^2, in float
 /// (the SIMD association evaluates the same operations in lanes).
 inline float depthWindow(float window, float quadratic, float z) { return window + quadratic * z * z; }
+
+/// Whether a surfel hidden behind another at the one pixel both project to
+/// is a second layer of the same surface (Keller et al. 2013, removal step:
+/// points of similar position and normal are merged): its centre `back`
+/// lies inside the front surfel's disc (centre `front`, radius
+/// `front_radius`), in 3D, and the normals differ by at most the angle
+/// whose cosine is min_cos. Both stable and of one instance, checked by
+/// the caller. Such layers are what a surface seen again from other poses
+/// leaves behind: fusion updates only the surfel in front, and the ones it
+/// hides would otherwise be drawn by every render of that view.
+inline bool redundantLayer(const Eigen::Vector3f& front, const Eigen::Vector3f& front_normal, float front_radius,
+                           const Eigen::Vector3f& back, const Eigen::Vector3f& back_normal, float min_cos) {
+  return front_normal.dot(back_normal) >= min_cos && (back - front).squaredNorm() < front_radius * front_radius;
+}
+
+/// Folds surfel j into surfel i, weighted by their confidences: position,
+/// normal, colour; confidence and observations (capped) add; the earlier
+/// initialisation and the later update are kept, p_o is averaged over both
+/// surfels' observations. The radius is the larger one: j's centre lies
+/// inside i's disc (redundantLayer), so the two discs' union shrinks by
+/// little, and the larger of the two radii keeps the surface without holes
+/// where the weighted average would open them (measured in
+/// docs/benchmarks.md). j is left as it was (the caller removes it).
+void foldSurfel(SurfelMap& m, std::size_t i, std::size_t j);
 
 /// One observation of instance `observed` (non-zero) for a surfel holding
 /// `label` with `votes` support (Boyer-Moore majority vote): agreement adds
@@ -142,7 +169,10 @@ public:
   explicit SurfelFusion(const FusionConfig& config = {}) : config_(config) {}
 
   /// Fuses the frame observed at pose T. `index_map` is the point index map
-  /// rendered from T (SplatRenderer::renderPoints, SurfelFilter::Active).
+  /// rendered from T (SplatRenderer::renderPoints, SurfelFilter::Active);
+  /// rendered with hidden_every = layer_check_interval, its hidden surfels
+  /// that are redundant layers are merged into the surfel in front (config
+  /// merge_layers).
   FusionStats fuse(SurfelMap& map, const preprocess::FramePyramid& frame, const RenderedModel& index_map,
                    const Pose& T, int now, const PixelSemantics* semantics = nullptr) const;
 
@@ -161,6 +191,8 @@ private:
   mutable std::vector<std::vector<Surfel>> new_surfels_;  // per row: pass 3's new surfels, in pixel order
   mutable std::vector<std::vector<std::uint64_t>> events_;  // per row: pass 4's removals and re-filings, slot << 2 | kind
   mutable std::vector<float> alpha_;                // per pixel: measurementConfidence
+  mutable std::vector<std::vector<std::uint64_t>> layers_;  // pass 5: per thread, redundant layers as front << 32 | hidden
+  mutable std::vector<std::uint64_t> layer_list_;    // pass 5: all of them, sorted
   mutable std::array<float, 5> alpha_key_{};        // what alpha_ was computed for: width, height, cx, cy, sigma
   // Per index-map pixel: packed (distance, pixel) of the pixel that owns the
   // surfel there (each surfel sits at one pixel of the index map).
