@@ -27,6 +27,15 @@ Surfel facing(float x, float y, float z, float r, int instance = 0) {
   return s;
 }
 
+/// The pixel (row-major, 100x80 with kK) a centre q projects nearest to,
+/// or -1 off the image: the point rule, written out for brute-force checks.
+int centrePixel(const Eigen::Vector3f& q) {
+  const float x = 100.0f * q.x() / q.z() + 49.5f, y = 100.0f * q.y() / q.z() + 39.5f;
+  if (x < -0.5f || y < -0.5f) return -1;
+  const int u = static_cast<int>(x + 0.5f), v = static_cast<int>(y + 0.5f);
+  return u >= 100 || v >= 80 ? -1 : v * 100 + u;
+}
+
 /// n discs at random: centres uniform in [-x, x] x [-y, y] x [z0, z0 + dz],
 /// radii in [r0, r0 + dr], normals tilted up to tilt / 2 per axis from facing
 /// the camera (a fixed linear congruential sequence, so runs repeat). Every
@@ -184,10 +193,9 @@ TEST(SplatRenderer, AnyThreadCountGivesTheSameRenders) {
   cv::Mat nearest_z(80, 100, CV_32F, cv::Scalar(0));
   for (std::size_t i = 0; i < m.slots(); ++i) {
     const Eigen::Vector3f& q = m.position[i];
-    const float x = 100.0f * q.x() / q.z() + 49.5f, y = 100.0f * q.y() / q.z() + 39.5f;
-    if (x < -0.5f || y < -0.5f) continue;
-    const int u = static_cast<int>(x + 0.5f), v = static_cast<int>(y + 0.5f);
-    if (u >= 100 || v >= 80) continue;
+    const int px = centrePixel(q);
+    if (px < 0) continue;
+    const int u = px % 100, v = px / 100;
     float& z = nearest_z.at<float>(v, u);
     if (nearest.at<int>(v, u) < 0 || q.z() < z) {
       z = q.z();
@@ -298,13 +306,9 @@ TEST(SplatRenderer, PointIndexMapReportsTheSurfelsItsPixelsHide) {
   const RenderedModel ref = r.renderPoints(m, Pose::Identity(), SurfelFilter::All, 0);
   std::vector<std::uint64_t> expected;
   for (std::size_t i = 0; i < m.slots(); ++i) {
-    const Eigen::Vector3f& q = m.position[i];
-    const float x = 100.0f * q.x() / q.z() + 49.5f, y = 100.0f * q.y() / q.z() + 39.5f;
-    if (x < -0.5f || y < -0.5f) continue;
-    const int u = static_cast<int>(x + 0.5f), v = static_cast<int>(y + 0.5f);
-    if (u >= 100 || v >= 80) continue;
-    if (ref.index.at<int>(v, u) == static_cast<int>(i)) continue;
-    expected.push_back(static_cast<std::uint64_t>(v * 100 + u) << 32 | i);
+    const int px = centrePixel(m.position[i]);
+    if (px < 0 || ref.index.ptr<int>()[px] == static_cast<int>(i)) continue;
+    expected.push_back(static_cast<std::uint64_t>(px) << 32 | i);
   }
   std::sort(expected.begin(), expected.end());
   ASSERT_GT(expected.size(), 5000u);  // the test has layers to find
