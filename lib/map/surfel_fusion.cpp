@@ -323,10 +323,24 @@ FusionStats SurfelFusion::fuse(SurfelMap& map, const preprocess::FramePyramid& f
     __builtin_prefetch(&map.observations[k], 1);
     map.prefetchCell(k);
   };
+  // The owners' pixels are scattered over the image (the owners go in slot
+  // order): their measurement's planes are fetched ahead too.
+  const float* depth_px = frame.raw_depth.ptr<float>();
+  const float* normal_px = L0.normal.ptr<float>();
+  const std::uint8_t* colour_px = frame.colour.ptr<std::uint8_t>();
+  auto prefetchPixel = [&](std::size_t q) {
+    __builtin_prefetch(depth_px + q);
+    __builtin_prefetch(normal_px + 3 * q);
+    __builtin_prefetch(colour_px + 3 * q);
+    __builtin_prefetch(alpha + q);
+  };
   std::size_t updated = 0;
 #pragma omp parallel for schedule(static) reduction(+ : updated)
   for (std::ptrdiff_t k = 0; k < n_owners; ++k) {
-    if (k + kAhead < n_owners) prefetch(static_cast<std::size_t>(owners[k + kAhead] >> 32));
+    if (k + kAhead < n_owners) {
+      prefetch(static_cast<std::size_t>(owners[k + kAhead] >> 32));
+      prefetchPixel(static_cast<std::size_t>(owners[k + kAhead] & 0xFFFFFFFFu));
+    }
     const auto i = static_cast<std::size_t>(owners[k] >> 32);
     const auto pix = static_cast<std::size_t>(owners[k] & 0xFFFFFFFFu);
     const int u = static_cast<int>(pix % static_cast<std::size_t>(W)), v = static_cast<int>(pix / static_cast<std::size_t>(W));
