@@ -317,26 +317,16 @@ RenderedModel SplatRenderer::renderPoints(const SurfelMap& map, const Pose& T_wc
         });
   })[0];
   if (report_hidden) {
-    // The drawn surfels that are not their pixel's nearest, each thread's
-    // list filtered in place and the lists then joined.
-    const int team = std::min(omp_get_max_threads(), kMaxDrawThreads);
-    std::array<std::size_t, kMaxDrawThreads + 1> at{};
-#pragma omp parallel for schedule(static, 1) num_threads(team)
-    for (int t = 0; t < team; ++t) {
+    // The drawn surfels that are not their pixel's nearest: each thread's
+    // list filtered in place, in parallel, then the lists joined in order.
+#pragma omp parallel for schedule(static, 1)
+    for (int t = 0; t < kMaxDrawThreads; ++t) {
       std::vector<std::uint64_t>& list = drawn_[static_cast<std::size_t>(t)];
-      std::size_t k = 0;
-      for (const std::uint64_t e : list) {
-        if ((zb[e >> 32] & 0xFFFFFFFFu) != (e & 0xFFFFFFFFu)) list[k++] = e;
-      }
-      list.resize(k);
+      list.erase(std::remove_if(list.begin(), list.end(),
+                                [&](std::uint64_t e) { return (zb[e >> 32] & 0xFFFFFFFFu) == (e & 0xFFFFFFFFu); }),
+                 list.end());
     }
-    for (int t = 0; t < team; ++t) at[static_cast<std::size_t>(t) + 1] = at[static_cast<std::size_t>(t)] + drawn_[static_cast<std::size_t>(t)].size();
-    out.hidden.resize(at[static_cast<std::size_t>(team)]);
-#pragma omp parallel for schedule(static, 1) num_threads(team)
-    for (int t = 0; t < team; ++t) {
-      const std::vector<std::uint64_t>& list = drawn_[static_cast<std::size_t>(t)];
-      std::copy(list.begin(), list.end(), out.hidden.begin() + static_cast<std::ptrdiff_t>(at[static_cast<std::size_t>(t)]));
-    }
+    for (const std::vector<std::uint64_t>& list : drawn_) out.hidden.insert(out.hidden.end(), list.begin(), list.end());
   }
   out.index.create(H, W, CV_32S);
   out.centre_px.create(H, W, CV_32FC2);
