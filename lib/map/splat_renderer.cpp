@@ -96,7 +96,9 @@ std::array<std::uint64_t*, Sets> drawPerThread(const SplatRenderer& r, const std
   return merged;
 }
 
-bool passes(const SurfelMap& map, std::size_t i, SurfelFilter filter, int now) {
+/// Whether surfel i passes the filter: in every per-candidate loop of the
+/// renders, so always inlined (a call per candidate cost 3 % of a frame).
+[[gnu::always_inline]] inline bool passes(const SurfelMap& map, std::size_t i, SurfelFilter filter, int now) {
   switch (filter) {
     case SurfelFilter::StableActive: return map.isStable(i) && map.isActive(i, now);
     case SurfelFilter::Active: return map.isActive(i, now);

@@ -119,7 +119,8 @@ public:
   float stableConfidence() const { return stable_; }
   /// Active at time `now`: updated within the window, or part of an object.
   bool isActive(std::size_t i, int now) const {
-    return objectInstance(i) != 0 || now - last_update[i] <= config_.active_window;
+    // The window first: most active surfels pass it, without reading their labels.
+    return now - last_update[i] <= config_.active_window || objectInstance(i) != 0;
   }
   /// The instance surfel i belongs to, 0 for background: its label counts
   /// when its averaged p_o reaches object_probability or refinement assigned it.
