@@ -183,12 +183,22 @@ ModelLevel subsample(const ModelLevel& src) {
   dst.vertex.create(h, w, CV_32FC3);
   dst.normal.create(h, w, CV_32FC3);
   dst.depth.create(h, w, CV_32F);
-  for (int v = 0; v < h; ++v)
+  // In parallel: this ran on one thread while the others waited (perf: the
+  // largest share of render()'s own time).
+#pragma omp parallel for schedule(static, util::kRowChunk)
+  for (int v = 0; v < h; ++v) {
+    const auto* sv = src.vertex.ptr<cv::Vec3f>(2 * v);
+    const auto* sn = src.normal.ptr<cv::Vec3f>(2 * v);
+    const float* sd = src.depth.ptr<float>(2 * v);
+    auto* dv = dst.vertex.ptr<cv::Vec3f>(v);
+    auto* dn = dst.normal.ptr<cv::Vec3f>(v);
+    float* dd = dst.depth.ptr<float>(v);
     for (int u = 0; u < w; ++u) {
-      dst.vertex.at<cv::Vec3f>(v, u) = src.vertex.at<cv::Vec3f>(2 * v, 2 * u);
-      dst.normal.at<cv::Vec3f>(v, u) = src.normal.at<cv::Vec3f>(2 * v, 2 * u);
-      dst.depth.at<float>(v, u) = src.depth.at<float>(2 * v, 2 * u);
+      dv[u] = sv[2 * u];
+      dn[u] = sn[2 * u];
+      dd[u] = sd[2 * u];
     }
+  }
   cv::resize(src.intensity, dst.intensity, cv::Size(w, h), 0, 0, cv::INTER_AREA);
   return dst;
 }
